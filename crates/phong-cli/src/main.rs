@@ -1,0 +1,112 @@
+//! `phong`: the command-line front end. Thin over the library: parse flags, load the scene,
+//! render, write the image, report.
+
+mod args;
+mod report;
+
+use std::io::IsTerminal;
+use std::path::{Path, PathBuf};
+use std::process::ExitCode;
+use std::time::Instant;
+
+use anyhow::{Context, Result};
+use clap::Parser;
+
+use args::{CheckArgs, Cli, Command, ModelArg, RenderArgs, ViewerArg};
+use phong::io::scene_file::{load_scene, parse_scene};
+use phong::render::{RenderControl, render};
+use phong::scene::{Limits, RenderOverrides, Scene};
+use phong::{SpecularModel, Viewer, output};
+
+/// The scene rendered when no scene file is given: a row of spheres from dull to shiny.
+const BUILTIN_SCENE: &str = include_str!("builtin.toml");
+
+fn main() -> ExitCode {
+    let cli = Cli::parse();
+    let result = match cli.command {
+        Command::Render(args) => run_render(&args),
+        Command::Check(args) => run_check(&args),
+    };
+    match result {
+        Ok(()) => ExitCode::SUCCESS,
+        Err(error) => {
+            eprintln!("error: {error:#}");
+            ExitCode::from(2)
+        }
+    }
+}
+
+fn run_render(args: &RenderArgs) -> Result<()> {
+    let mut scene = match &args.scene {
+        Some(path) => load_scene(path)?,
+        None => parse_scene(BUILTIN_SCENE, "<built-in scene>")?,
+    };
+    scene
+        .apply_overrides(&overrides(args), &Limits::default())
+        .context("a command-line flag is out of range")?;
+    let output = args
+        .output
+        .clone()
+        .unwrap_or_else(|| default_output(args.scene.as_deref()));
+    output::check_output_path(&output)?;
+
+    let threads = args.threads.map_or(0, |n| n as usize);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the render threads")?;
+
+    let show_progress = !args.quiet && std::io::stderr().is_terminal();
+    let progress = report::Progress::new(show_progress, scene.settings.height);
+    let on_row = |rows: u32| progress.rows_done(rows);
+    let started = Instant::now();
+    let (image, stats) = pool.install(|| {
+        render(
+            &scene,
+            RenderControl {
+                progress: Some(&on_row),
+                cancel: None,
+            },
+        )
+    })?;
+    progress.finish();
+    output::save(&image, &output)?;
+    let seconds = started.elapsed().as_secs_f64();
+    if !args.quiet {
+        eprintln!("{}", report::summary(&scene, &stats, seconds, &output));
+    }
+    Ok(())
+}
+
+fn run_check(args: &CheckArgs) -> Result<()> {
+    let scene: Scene = load_scene(&args.scene)?;
+    println!("{}", report::describe(&args.scene, &scene));
+    Ok(())
+}
+
+fn overrides(args: &RenderArgs) -> RenderOverrides {
+    RenderOverrides {
+        width: args.width,
+        height: args.height,
+        samples: args.samples,
+        model: args.model.map(|model| match model {
+            ModelArg::Phong => SpecularModel::Phong,
+            ModelArg::BlinnPhong => SpecularModel::BlinnPhong,
+        }),
+        viewer: args.viewer.map(|viewer| match viewer {
+            ViewerArg::Local => Viewer::Local,
+            ViewerArg::Infinite => Viewer::Infinite,
+        }),
+        shadows: args.no_shadows.then_some(false),
+    }
+}
+
+/// `scene.toml` renders to `scene.png` in the current folder; the built-in scene to
+/// `phong.png`.
+fn default_output(scene: Option<&Path>) -> PathBuf {
+    let stem = scene.and_then(|path| path.file_stem()).map_or_else(
+        || "phong".into(),
+        |stem| stem.to_string_lossy().into_owned(),
+    );
+    PathBuf::from(format!("{stem}.png"))
+}

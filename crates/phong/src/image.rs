@@ -1,0 +1,209 @@
+//! The framebuffer and its encoders: PNG (8-bit, the scene's encoding), PFM and OpenEXR
+//! (32-bit float, linear, unclamped), each written to any `Write`.
+//!
+//! Writing files (atomically) is [`crate::output`]'s job; this module only turns pixels
+//! into bytes.
+
+use std::io::{self, Cursor, Write};
+
+/// A rendered image: the linear value of every pixel, and its 8-bit encoding.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Framebuffer {
+    width: u32,
+    height: u32,
+    /// Linear unclamped RGB, row 0 at the top.
+    linear: Vec<[f32; 3]>,
+    /// `floor(255·encode(clamp(I)) + 0.5)` per channel, row 0 at the top.
+    encoded: Vec<u8>,
+}
+
+/// Why an image could not be encoded.
+#[derive(Debug, thiserror::Error)]
+pub enum EncodeError {
+    /// The PNG encoder failed.
+    #[error("png encoding failed: {0}")]
+    Png(#[from] png::EncodingError),
+    /// The OpenEXR encoder failed.
+    #[error("exr encoding failed: {0}")]
+    Exr(#[from] exr::error::Error),
+    /// Writing the bytes failed.
+    #[error("{0}")]
+    Io(#[from] io::Error),
+}
+
+impl Framebuffer {
+    /// A black image of `width × height`.
+    pub fn new(width: u32, height: u32) -> Self {
+        let pixels = width as usize * height as usize;
+        Self {
+            width,
+            height,
+            linear: vec![[0.0; 3]; pixels],
+            encoded: vec![0; pixels * 3],
+        }
+    }
+
+    /// Width in pixels.
+    pub fn width(&self) -> u32 {
+        self.width
+    }
+
+    /// Height in pixels.
+    pub fn height(&self) -> u32 {
+        self.height
+    }
+
+    /// The linear, unclamped value of pixel `(x, y)`.
+    pub fn linear(&self, x: u32, y: u32) -> [f32; 3] {
+        self.linear[self.index(x, y)]
+    }
+
+    /// The 8-bit value of pixel `(x, y)`, as the PNG stores it.
+    pub fn encoded(&self, x: u32, y: u32) -> [u8; 3] {
+        let i = 3 * self.index(x, y);
+        [self.encoded[i], self.encoded[i + 1], self.encoded[i + 2]]
+    }
+
+    /// All 8-bit values, RGB, row by row from the top.
+    pub fn encoded_bytes(&self) -> &[u8] {
+        &self.encoded
+    }
+
+    /// All linear values, row by row from the top.
+    pub fn linear_pixels(&self) -> &[[f32; 3]] {
+        &self.linear
+    }
+
+    /// Sets pixel `(x, y)`: its linear value and its 8-bit encoding.
+    pub fn set(&mut self, x: u32, y: u32, linear: [f32; 3], encoded: [u8; 3]) {
+        let i = self.index(x, y);
+        self.linear[i] = linear;
+        self.encoded[3 * i..3 * i + 3].copy_from_slice(&encoded);
+    }
+
+    /// The rows of both buffers, for filling them in parallel.
+    pub(crate) fn rows_mut(
+        &mut self,
+    ) -> (
+        std::slice::ChunksExactMut<'_, [f32; 3]>,
+        std::slice::ChunksExactMut<'_, u8>,
+    ) {
+        let width = self.width as usize;
+        (
+            self.linear.chunks_exact_mut(width.max(1)),
+            self.encoded.chunks_exact_mut(3 * width.max(1)),
+        )
+    }
+
+    fn index(&self, x: u32, y: u32) -> usize {
+        y as usize * self.width as usize + x as usize
+    }
+
+    /// Writes the 8-bit image as an RGB PNG. Fast compression: on a 1080p render, deflate at
+    /// the default level costs more than the render itself.
+    ///
+    /// # Errors
+    /// When the encoder or the writer fails.
+    pub fn write_png(&self, out: impl Write) -> Result<(), EncodeError> {
+        let mut encoder = png::Encoder::new(out, self.width, self.height);
+        encoder.set_color(png::ColorType::Rgb);
+        encoder.set_depth(png::BitDepth::Eight);
+        encoder.set_compression(png::Compression::Fast);
+        let mut writer = encoder.write_header()?;
+        writer.write_image_data(&self.encoded)?;
+        writer.finish()?;
+        Ok(())
+    }
+
+    /// Writes the linear image as a colour PFM: little-endian `f32` RGB, rows from the
+    /// bottom to the top, as that format requires.
+    ///
+    /// # Errors
+    /// When the writer fails.
+    pub fn write_pfm(&self, mut out: impl Write) -> Result<(), EncodeError> {
+        write!(out, "PF\n{} {}\n-1.0\n", self.width, self.height)?;
+        let mut row_bytes = Vec::with_capacity(self.width as usize * 12);
+        for y in (0..self.height).rev() {
+            row_bytes.clear();
+            for x in 0..self.width {
+                for channel in self.linear(x, y) {
+                    row_bytes.extend_from_slice(&channel.to_le_bytes());
+                }
+            }
+            out.write_all(&row_bytes)?;
+        }
+        Ok(())
+    }
+
+    /// Writes the linear image as an OpenEXR file with 32-bit float R, G and B channels.
+    ///
+    /// # Errors
+    /// When the encoder or the writer fails.
+    pub fn write_exr(&self, mut out: impl Write) -> Result<(), EncodeError> {
+        use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
+        let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
+            let [r, g, b] = self.linear(x as u32, y as u32);
+            (r, g, b)
+        });
+        let image = Image::from_channels((self.width as usize, self.height as usize), channels);
+        let mut bytes = Cursor::new(Vec::new());
+        image.write().non_parallel().to_buffered(&mut bytes)?;
+        out.write_all(bytes.get_ref())?;
+        Ok(())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn two_by_one() -> Framebuffer {
+        let mut image = Framebuffer::new(2, 1);
+        image.set(0, 0, [0.25, 0.5, 2.0], [64, 128, 255]);
+        image.set(1, 0, [1.0, 0.0, 0.0], [255, 0, 0]);
+        image
+    }
+
+    #[test]
+    fn pfm_has_the_header_and_little_endian_floats() {
+        let mut bytes = Vec::new();
+        two_by_one().write_pfm(&mut bytes).unwrap();
+        let header = b"PF\n2 1\n-1.0\n";
+        assert_eq!(&bytes[..header.len()], header);
+        let floats: Vec<f32> = bytes[header.len()..]
+            .chunks_exact(4)
+            .map(|b| f32::from_le_bytes([b[0], b[1], b[2], b[3]]))
+            .collect();
+        assert_eq!(floats, [0.25, 0.5, 2.0, 1.0, 0.0, 0.0]);
+    }
+
+    #[test]
+    fn pfm_rows_run_from_the_bottom_up() {
+        let mut image = Framebuffer::new(1, 2);
+        image.set(0, 0, [1.0, 1.0, 1.0], [255; 3]);
+        let mut bytes = Vec::new();
+        image.write_pfm(&mut bytes).unwrap();
+        let body = &bytes[b"PF\n1 2\n-1.0\n".len()..];
+        // The first row in the file is the bottom row (y = 1), which is black.
+        assert_eq!(&body[..12], &[0u8; 12]);
+        assert_eq!(f32::from_le_bytes(body[12..16].try_into().unwrap()), 1.0);
+    }
+
+    #[test]
+    fn png_round_trips_the_encoded_bytes() {
+        let mut bytes = Vec::new();
+        two_by_one().write_png(&mut bytes).unwrap();
+        let decoder = png::Decoder::new(Cursor::new(bytes));
+        let mut reader = decoder.read_info().unwrap();
+        let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+        reader.next_frame(&mut pixels).unwrap();
+        assert_eq!(pixels, [64, 128, 255, 255, 0, 0]);
+    }
+
+    #[test]
+    fn exr_starts_with_the_magic_number() {
+        let mut bytes = Vec::new();
+        two_by_one().write_exr(&mut bytes).unwrap();
+        assert_eq!(&bytes[..4], &[0x76, 0x2f, 0x31, 0x01]);
+    }
+}

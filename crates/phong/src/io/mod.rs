@@ -1,0 +1,8 @@
+//! Reading scenes from files. Parsers work on `&str` (for tests, the web and Python);
+//! the `load_*` wrappers open files.
+
+pub mod location;
+pub mod scene_file;
+
+pub use location::Location;
+pub use scene_file::{SceneError, SceneErrorKind, load_scene, parse_scene};

@@ -1,0 +1,273 @@
+//! The scene: camera, lights, materials and objects, built and validated once, then shared
+//! read-only by every thread of the renderer.
+//!
+//! Scene files are read by [`crate::io::scene_file`]; this module holds the model itself,
+//! the render settings, the limits every scene must respect, and the two ray queries the
+//! renderer asks of the scene: the closest hit and whether a segment is blocked.
+
+use crate::camera::Camera;
+use crate::color::{Color, Encoding};
+use crate::geometry::Shape;
+use crate::light::Light;
+use crate::material::Material;
+use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::shading::{SpecularModel, Viewer};
+
+/// The `[render]` table: how the image is made.
+#[derive(Clone, Debug, PartialEq)]
+pub struct RenderSettings {
+    /// Image width in pixels.
+    pub width: u32,
+    /// Image height in pixels.
+    pub height: u32,
+    /// Primary rays per pixel.
+    pub samples: u32,
+    /// Phong or Blinn-Phong specular.
+    pub model: SpecularModel,
+    /// Local or infinite viewer.
+    pub viewer: Viewer,
+    /// Whether any light casts shadows.
+    pub shadows: bool,
+    /// Mirror bounces: 0 means no mirror term.
+    pub max_depth: u32,
+    /// What a ray that hits nothing sees.
+    pub background: Color,
+    /// How the clamped intensity becomes an 8-bit value.
+    pub encoding: Encoding,
+}
+
+impl Default for RenderSettings {
+    /// The contract's defaults: 800×600, 1 sample, Phong, local viewer, shadows on, 4 bounces,
+    /// black background, linear encoding.
+    fn default() -> Self {
+        Self {
+            width: 800,
+            height: 600,
+            samples: 1,
+            model: SpecularModel::Phong,
+            viewer: Viewer::Local,
+            shadows: true,
+            max_depth: 4,
+            background: Color::ZERO,
+            encoding: Encoding::Linear,
+        }
+    }
+}
+
+/// The largest scene the program accepts. Sizes over these are errors, not slow renders.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Limits {
+    /// Largest width or height in pixels (SPEC §3: 1..=16384).
+    pub max_dimension: u32,
+    /// Largest `width × height`.
+    pub max_pixels: u64,
+    /// Largest `samples`.
+    pub max_samples: u32,
+    /// Largest `max_depth`.
+    pub max_depth: u32,
+}
+
+impl Default for Limits {
+    fn default() -> Self {
+        Self {
+            max_dimension: 16384,
+            max_pixels: 16384 * 16384,
+            max_samples: 4096,
+            max_depth: 64,
+        }
+    }
+}
+
+/// An object of the scene: a shape and the index of its material in [`Scene::materials`].
+#[derive(Clone, Debug, PartialEq)]
+pub struct Object {
+    /// The geometry.
+    pub shape: Shape,
+    /// Index into [`Scene::materials`].
+    pub material: usize,
+}
+
+/// A material with the name the scene file gave it.
+#[derive(Clone, Debug, PartialEq)]
+pub struct NamedMaterial {
+    /// The key under `[materials]`.
+    pub name: String,
+    /// The coefficients.
+    pub material: Material,
+}
+
+/// A complete, validated scene.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Scene {
+    /// The `[render]` settings.
+    pub settings: RenderSettings,
+    /// The camera.
+    pub camera: Camera,
+    /// `Ia`, the ambient intensity (0 when `[ambient]` is absent).
+    pub ambient: Color,
+    /// The lights, in file order.
+    pub lights: Vec<Light>,
+    /// The materials, in file order.
+    pub materials: Vec<NamedMaterial>,
+    /// The objects, in file order.
+    pub objects: Vec<Object>,
+}
+
+/// The closest surface a ray met: which object, and where along the ray.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct Intersection {
+    /// The ray parameter of the hit.
+    pub t: f64,
+    /// Index into [`Scene::objects`].
+    pub object: usize,
+}
+
+/// Command-line values that replace the scene file's `[render]` keys.
+#[derive(Clone, Debug, Default, PartialEq)]
+pub struct RenderOverrides {
+    /// `--width`.
+    pub width: Option<u32>,
+    /// `--height`.
+    pub height: Option<u32>,
+    /// `--samples`.
+    pub samples: Option<u32>,
+    /// `--model`.
+    pub model: Option<SpecularModel>,
+    /// `--viewer`.
+    pub viewer: Option<Viewer>,
+    /// `--no-shadows` gives `Some(false)`.
+    pub shadows: Option<bool>,
+}
+
+/// A value that breaks one of the [`Limits`].
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+#[error("{what} = {value} is out of range; allowed: {allowed}")]
+pub struct LimitError {
+    /// The setting, e.g. `width`.
+    pub what: &'static str,
+    /// The value given.
+    pub value: u64,
+    /// The accepted range, in words.
+    pub allowed: String,
+}
+
+impl Limits {
+    /// Checks the render settings against these limits.
+    ///
+    /// # Errors
+    /// The first setting out of range.
+    pub fn check(&self, settings: &RenderSettings) -> Result<(), LimitError> {
+        let range = |what, value: u32, max: u32, min: u32| {
+            if (min..=max).contains(&value) {
+                Ok(())
+            } else {
+                Err(LimitError {
+                    what,
+                    value: u64::from(value),
+                    allowed: format!("{min}..={max}"),
+                })
+            }
+        };
+        range("width", settings.width, self.max_dimension, 1)?;
+        range("height", settings.height, self.max_dimension, 1)?;
+        range("samples", settings.samples, self.max_samples, 1)?;
+        range("max_depth", settings.max_depth, self.max_depth, 0)?;
+        let pixels = u64::from(settings.width) * u64::from(settings.height);
+        if pixels > self.max_pixels {
+            return Err(LimitError {
+                what: "width × height",
+                value: pixels,
+                allowed: format!("at most {} pixels", self.max_pixels),
+            });
+        }
+        Ok(())
+    }
+}
+
+impl Scene {
+    /// Replaces the render settings named in `overrides`, then checks the limits again.
+    ///
+    /// # Errors
+    /// A [`LimitError`] when an override is out of range; the scene is then unchanged.
+    pub fn apply_overrides(
+        &mut self,
+        overrides: &RenderOverrides,
+        limits: &Limits,
+    ) -> Result<(), LimitError> {
+        let mut settings = self.settings.clone();
+        if let Some(width) = overrides.width {
+            settings.width = width;
+        }
+        if let Some(height) = overrides.height {
+            settings.height = height;
+        }
+        if let Some(samples) = overrides.samples {
+            settings.samples = samples;
+        }
+        if let Some(model) = overrides.model {
+            settings.model = model;
+        }
+        if let Some(viewer) = overrides.viewer {
+            settings.viewer = viewer;
+        }
+        if let Some(shadows) = overrides.shadows {
+            settings.shadows = shadows;
+        }
+        limits.check(&settings)?;
+        self.settings = settings;
+        Ok(())
+    }
+
+    /// The material of an object.
+    pub fn material_of(&self, object: usize) -> &Material {
+        &self.materials[self.objects[object].material].material
+    }
+
+    /// The closest object `ray` meets with `t` strictly inside `interval`.
+    pub fn closest_hit(&self, ray: &Ray, interval: Interval) -> Option<Intersection> {
+        let mut closest: Option<Intersection> = None;
+        let mut range = interval;
+        for (index, object) in self.objects.iter().enumerate() {
+            if let Some(t) = object.shape.intersect(ray, range) {
+                range.max = t;
+                closest = Some(Intersection { t, object: index });
+            }
+        }
+        closest
+    }
+
+    /// Whether any object meets `ray` with `0 < t < t_max`: the shadow query.
+    pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
+        let range = Interval::new(0.0, t_max);
+        self.objects
+            .iter()
+            .any(|object| object.shape.intersect(ray, range).is_some())
+    }
+
+    /// The size of the scene: the diagonal of the box around its finite geometry, the camera
+    /// and the positioned lights. Never below 1e-300, so offsets scaled by it stay positive.
+    pub fn size(&self) -> f64 {
+        let mut bounds = Aabb::EMPTY.including(self.camera.position);
+        for object in &self.objects {
+            bounds = bounds.union(object.shape.extent());
+        }
+        for light in &self.lights {
+            if let Some(position) = light.position() {
+                bounds = bounds.including(position);
+            }
+        }
+        let largest_coordinate = bounds.min.abs().max(bounds.max.abs()).max_element();
+        bounds.diagonal_length().max(largest_coordinate).max(1e-300)
+    }
+
+    /// How far shadow and mirror rays start off the surface: `1e-6` of the scene's size,
+    /// well inside the contract's "at most 1e-4 of the scene's size".
+    pub fn ray_offset(&self) -> f64 {
+        1e-6 * self.size()
+    }
+
+    /// `V` of the infinite viewer: `−forward` of the camera.
+    pub fn far_viewer_direction(&self) -> Vec3 {
+        -self.camera.forward
+    }
+}
