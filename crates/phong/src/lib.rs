@@ -48,10 +48,12 @@ pub mod io;
 pub mod light;
 pub mod material;
 pub mod math;
+pub mod mesh;
 pub mod output;
 pub mod render;
 pub mod scene;
 pub mod shading;
+pub mod texture;
 
 pub use camera::Camera;
 pub use color::{Color, Encoding};
