@@ -2,7 +2,9 @@
 //! the `load_*` wrappers open files.
 
 pub mod location;
+pub mod mesh_error;
 pub mod scene_file;
 
 pub use location::Location;
+pub use mesh_error::{MeshError, MeshPlace};
 pub use scene_file::{SceneError, SceneErrorKind, load_scene, parse_scene};
