@@ -40,6 +40,7 @@
 //!   `cutoff_degrees`), radians inside computations.
 //! - The library prints nothing, reads no environment variables and does no timing.
 
+pub mod accel;
 pub mod camera;
 pub mod color;
 pub mod geometry;

@@ -9,10 +9,13 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::color::Color;
+use crate::geometry::{MeshShading, Shape};
 use crate::image::Framebuffer;
+use crate::light::Light;
+use crate::material::Material;
 use crate::math::{Interval, Ray, Vec3};
-use crate::scene::{Intersection, Scene};
-use crate::shading::{SurfaceFrame, Terms, Viewer, light_terms, reflect};
+use crate::scene::{Intersection, NamedMaterial, Scene};
+use crate::shading::{LightTerms, SurfaceFrame, Terms, Viewer, light_terms, reflect};
 
 /// How many rays of each kind a render cast.
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -173,8 +176,8 @@ pub fn trace(scene: &Scene, ray: &Ray, depth: u32, stats: &mut RenderStats) -> C
     }
 }
 
-/// The geometry of a hit that shading needs, after the two-sided flip.
-#[derive(Clone, Copy, Debug, PartialEq)]
+/// The geometry and material of a hit that shading needs, after the two-sided flip.
+#[derive(Clone, Debug, PartialEq)]
 pub struct SurfacePoint {
     /// `p`, the hit point.
     pub point: Vec3,
@@ -186,23 +189,94 @@ pub struct SurfacePoint {
     pub to_eye: Vec3,
     /// Whether the normals were negated because `N_g·V < 0`.
     pub flipped: bool,
+    /// The material at the point: the object's, with `kd` from a texture or vertex colours.
+    pub material: Material,
+    /// For Gouraud-shaded meshes: the triangle's corners, their (flipped) normals and the
+    /// barycentric weights of the hit.
+    pub gouraud: Option<GouraudCorners>,
 }
 
-/// The point, normals and `V` of a hit. Surfaces are two-sided: if the geometric normal faces
-/// away from the viewer (`N_g·V < 0`), both normals are negated before anything else.
+/// What Gouraud shading needs: the lighting is evaluated at the corners and interpolated.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct GouraudCorners {
+    /// The corners `p0, p1, p2`.
+    pub positions: [Vec3; 3],
+    /// Their unit normals, facing the viewer.
+    pub normals: [Vec3; 3],
+    /// The weights of the hit point.
+    pub barycentric: [f64; 3],
+}
+
+/// The point, normals, `V` and material of a hit. Surfaces are two-sided: if the geometric
+/// normal faces away from the viewer (`N_g·V < 0`), both normals are negated before anything
+/// else (`N_g·V = 0`: no flip).
 pub fn surface_point(scene: &Scene, ray: &Ray, hit: &Intersection) -> SurfacePoint {
     let point = ray.at(hit.t);
-    let outward = scene.objects[hit.object].shape.normal_at(point);
+    let object = &scene.objects[hit.object];
     let to_eye = -ray.direction;
+    let (outward, shading_normal, named, texcoord, color, corners) = match &object.shape {
+        Shape::Sphere(sphere) => {
+            let n = sphere.normal_at(point);
+            (n, n, &scene.materials[object.material], None, None, None)
+        }
+        Shape::Plane(plane) => (
+            plane.normal,
+            plane.normal,
+            &scene.materials[object.material],
+            None,
+            None,
+            None,
+        ),
+        Shape::Mesh(mesh) => {
+            let triangle = hit.primitive as usize;
+            let surface = mesh.surface(triangle, hit.barycentric);
+            let corners = (mesh.shading() == MeshShading::Gouraud)
+                .then(|| (mesh.corners(triangle), mesh.corner_normals(triangle)));
+            (
+                surface.face_normal,
+                surface.shading_normal,
+                &scene.materials[surface.material],
+                surface.texcoord,
+                surface.color,
+                corners,
+            )
+        }
+    };
     let flipped = outward.dot(to_eye) < 0.0;
-    let facing = if flipped { -outward } else { outward };
+    let sign = if flipped { -1.0 } else { 1.0 };
     SurfacePoint {
         point,
-        geometric_normal: facing,
-        normal: facing,
+        geometric_normal: sign * outward,
+        normal: sign * shading_normal,
         to_eye,
         flipped,
+        material: material_at(named, texcoord, color),
+        gouraud: corners.map(|(positions, normals)| GouraudCorners {
+            positions,
+            normals: normals.map(|n| sign * n),
+            barycentric: hit.barycentric,
+        }),
     }
+}
+
+/// The material at a point: vertex colours replace `kd`, a texture multiplies it, and `ka`
+/// follows `kd` when the file gave no `ka`.
+fn material_at(
+    named: &NamedMaterial,
+    texcoord: Option<(f64, f64)>,
+    color: Option<Color>,
+) -> Material {
+    let mut material = named.material.clone();
+    if let Some(color) = color {
+        material.kd = color;
+    }
+    if let (Some(texture), Some((u, v))) = (&named.diffuse_texture, texcoord) {
+        material.kd *= texture.sample(u, v);
+    }
+    if named.ka_follows_kd {
+        material.ka = material.kd;
+    }
+    material
 }
 
 /// A ray leaving the surface at `point` in `direction`, started a small offset off the
@@ -223,8 +297,8 @@ pub fn spawn_ray(scene: &Scene, surface: &SurfacePoint, direction: Vec3) -> Ray 
 /// I = ke + ka·Ia + Σ_l f_l·s_l·c_l·Il·( kd·max(N·L, 0) + ks·spec_l ) + kr·I_mirror
 /// ```
 ///
-/// Shadow rays are cast only for lights in front of the surface (`N·L > 0`): behind it the
-/// light adds nothing whatever blocks it.
+/// Shadow rays are cast only for lights that add something (`N·L > 0`): behind the surface
+/// the light adds nothing whatever blocks it.
 pub fn shade(
     scene: &Scene,
     ray: &Ray,
@@ -233,8 +307,8 @@ pub fn shade(
     stats: &mut RenderStats,
 ) -> Terms {
     let settings = &scene.settings;
-    let material = scene.material_of(hit.object);
     let surface = surface_point(scene, ray, hit);
+    let material = &surface.material;
     let frame = SurfaceFrame {
         n: surface.normal,
         v_specular: match settings.viewer {
@@ -244,29 +318,26 @@ pub fn shade(
     };
     let mut terms = Terms::unlit(material, scene.ambient);
     for light in &scene.lights {
-        let Some(incidence) = light.incidence(surface.point) else {
+        let unshadowed = match &surface.gouraud {
+            Some(corners) => gouraud_light_terms(scene, ray, corners, material, light),
+            None => light.incidence(surface.point).and_then(|incidence| {
+                (surface.normal.dot(incidence.to_light) > 0.0)
+                    .then(|| light_terms(material, &frame, &incidence, 1.0, settings.model))
+            }),
+        };
+        let Some(light_share) = unshadowed else {
             continue;
         };
-        if surface.normal.dot(incidence.to_light) <= 0.0 {
+        if light_share == LightTerms::default() {
             continue;
         }
-        let shadow = if settings.shadows && light.casts_shadows() {
+        if settings.shadows && light.casts_shadows() {
             stats.shadow_rays += 1;
-            if is_blocked(scene, &surface, incidence.to_light, light.position()) {
-                0.0
-            } else {
-                1.0
+            if is_blocked(scene, &surface, light) {
+                continue;
             }
-        } else {
-            1.0
-        };
-        terms.add_light(light_terms(
-            material,
-            &frame,
-            &incidence,
-            shadow,
-            settings.model,
-        ));
+        }
+        terms.add_light(light_share);
     }
     if material.is_mirror() && depth < settings.max_depth {
         let direction = reflect(surface.to_eye, surface.normal);
@@ -277,16 +348,49 @@ pub fn shade(
     terms
 }
 
+/// Gouraud shading of one light: `f·c·Il·(kd·max(N·L, 0) + ks·spec)` evaluated at the three
+/// corners with their own `N`, `L` and `V`, then interpolated with the hit's barycentric
+/// weights. Shadows are not part of it: the caller tests them at the hit point.
+fn gouraud_light_terms(
+    scene: &Scene,
+    ray: &Ray,
+    corners: &GouraudCorners,
+    material: &Material,
+    light: &Light,
+) -> Option<LightTerms> {
+    let mut sum = LightTerms::default();
+    for ((position, normal), weight) in corners
+        .positions
+        .iter()
+        .zip(corners.normals)
+        .zip(corners.barycentric)
+    {
+        let Some(incidence) = light.incidence(*position) else {
+            continue;
+        };
+        let v_specular = match scene.settings.viewer {
+            Viewer::Local => (ray.origin - *position).normalize_or_zero(),
+            Viewer::Infinite => scene.far_viewer_direction(),
+        };
+        let frame = SurfaceFrame {
+            n: normal,
+            v_specular,
+        };
+        let corner = light_terms(material, &frame, &incidence, 1.0, scene.settings.model);
+        sum.diffuse += weight * corner.diffuse;
+        sum.specular += weight * corner.specular;
+    }
+    Some(sum)
+}
+
 /// `s_l = 0`: whether a surface lies strictly between the point and the light (towards
 /// infinity for a light without a position).
-pub fn is_blocked(
-    scene: &Scene,
-    surface: &SurfacePoint,
-    to_light: Vec3,
-    light_position: Option<Vec3>,
-) -> bool {
-    let shadow_ray = spawn_ray(scene, surface, to_light);
-    let t_max = match light_position {
+pub fn is_blocked(scene: &Scene, surface: &SurfacePoint, light: &Light) -> bool {
+    let Some(incidence) = light.incidence(surface.point) else {
+        return false;
+    };
+    let shadow_ray = spawn_ray(scene, surface, incidence.to_light);
+    let t_max = match light.position() {
         Some(position) => (position - shadow_ray.origin).length() - scene.ray_offset(),
         None => f64::INFINITY,
     };

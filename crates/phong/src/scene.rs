@@ -5,6 +5,9 @@
 //! the render settings, the limits every scene must respect, and the two ray queries the
 //! renderer asks of the scene: the closest hit and whether a segment is blocked.
 
+use std::sync::Arc;
+
+use crate::accel::Bvh;
 use crate::camera::Camera;
 use crate::color::{Color, Encoding};
 use crate::geometry::Shape;
@@ -12,6 +15,7 @@ use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Aabb, Interval, Ray, Vec3};
 use crate::shading::{SpecularModel, Viewer};
+use crate::texture::Texture;
 
 /// The `[render]` table: how the image is made.
 #[derive(Clone, Debug, PartialEq)]
@@ -87,13 +91,29 @@ pub struct Object {
     pub material: usize,
 }
 
-/// A material with the name the scene file gave it.
+/// A material with the name the scene file (or a mesh file) gave it.
 #[derive(Clone, Debug, PartialEq)]
 pub struct NamedMaterial {
-    /// The key under `[materials]`.
+    /// The key under `[materials]`, or the mesh file's name for it.
     pub name: String,
     /// The coefficients.
     pub material: Material,
+    /// A texture that multiplies `kd` (from a mesh file).
+    pub diffuse_texture: Option<Arc<Texture>>,
+    /// Whether `ka` follows `kd` (no `Ka` in the file), so the texture multiplies it too.
+    pub ka_follows_kd: bool,
+}
+
+impl NamedMaterial {
+    /// A scene-file material: no texture.
+    pub fn new(name: impl Into<String>, material: Material) -> Self {
+        Self {
+            name: name.into(),
+            material,
+            diffuse_texture: None,
+            ka_follows_kd: false,
+        }
+    }
 }
 
 /// A complete, validated scene.
@@ -111,15 +131,33 @@ pub struct Scene {
     pub materials: Vec<NamedMaterial>,
     /// The objects, in file order.
     pub objects: Vec<Object>,
+    /// The BVH over the bounded objects, and the planes outside it.
+    accel: SceneAccel,
+    /// `1e-6` of the scene's size: how far spawned rays start off their surface.
+    ray_offset: f64,
 }
 
-/// The closest surface a ray met: which object, and where along the ray.
+/// The scene's top-level acceleration: a BVH over objects with bounds (spheres, meshes),
+/// and the unbounded planes, which every ray tests.
+#[derive(Clone, Debug, Default, PartialEq)]
+struct SceneAccel {
+    bvh: Bvh,
+    /// BVH primitive `i` is object `bounded[i]`.
+    bounded: Vec<u32>,
+    unbounded: Vec<u32>,
+}
+
+/// The closest surface a ray met: which object, where along the ray, and where on it.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Intersection {
     /// The ray parameter of the hit.
     pub t: f64,
     /// Index into [`Scene::objects`].
     pub object: usize,
+    /// The triangle, for a mesh.
+    pub primitive: u32,
+    /// Barycentric weights on that triangle.
+    pub barycentric: [f64; 3],
 }
 
 /// Command-line values that replace the scene file's `[render]` keys.
@@ -185,6 +223,49 @@ impl Limits {
 }
 
 impl Scene {
+    /// Assembles a scene and builds its acceleration structure. The parts must already be
+    /// valid (the scene-file reader checks them): every object's material index is in range.
+    pub fn new(
+        settings: RenderSettings,
+        camera: Camera,
+        ambient: Color,
+        lights: Vec<Light>,
+        materials: Vec<NamedMaterial>,
+        objects: Vec<Object>,
+    ) -> Self {
+        debug_assert!(objects.iter().all(|o| o.material < materials.len()));
+        let mut bounded = Vec::new();
+        let mut boxes = Vec::new();
+        let mut unbounded = Vec::new();
+        for (index, object) in objects.iter().enumerate() {
+            match object.shape.bounds() {
+                Some(bounds) => {
+                    bounded.push(index as u32);
+                    boxes.push(bounds);
+                }
+                None => unbounded.push(index as u32),
+            }
+        }
+        let (bvh, order) = Bvh::build(&boxes);
+        let bounded = order.iter().map(|&i| bounded[i as usize]).collect();
+        let mut scene = Self {
+            settings,
+            camera,
+            ambient,
+            lights,
+            materials,
+            objects,
+            accel: SceneAccel {
+                bvh,
+                bounded,
+                unbounded,
+            },
+            ray_offset: 0.0,
+        };
+        scene.ray_offset = 1e-6 * scene.size();
+        scene
+    }
+
     /// Replaces the render settings named in `overrides`, then checks the limits again.
     ///
     /// # Errors
@@ -218,19 +299,44 @@ impl Scene {
         Ok(())
     }
 
-    /// The material of an object.
-    pub fn material_of(&self, object: usize) -> &Material {
-        &self.materials[self.objects[object].material].material
-    }
-
     /// The closest object `ray` meets with `t` strictly inside `interval`.
     pub fn closest_hit(&self, ray: &Ray, interval: Interval) -> Option<Intersection> {
         let mut closest: Option<Intersection> = None;
         let mut range = interval;
-        for (index, object) in self.objects.iter().enumerate() {
-            if let Some(t) = object.shape.intersect(ray, range) {
+        let mut consider = |object: u32, range: Interval| {
+            let hit = self.objects[object as usize].shape.intersect(ray, range)?;
+            closest = Some(Intersection {
+                t: hit.t,
+                object: object as usize,
+                primitive: hit.primitive,
+                barycentric: hit.barycentric,
+            });
+            Some(hit.t)
+        };
+        for &object in &self.accel.unbounded {
+            if let Some(t) = consider(object, range) {
                 range.max = t;
-                closest = Some(Intersection { t, object: index });
+            }
+        }
+        self.accel.bvh.closest_hit(ray, range, |i, range| {
+            consider(self.accel.bounded[i], range)
+        });
+        closest
+    }
+
+    /// The closest hit found by testing every object: the twin of [`Scene::closest_hit`].
+    pub fn closest_hit_brute_force(&self, ray: &Ray, interval: Interval) -> Option<Intersection> {
+        let mut closest: Option<Intersection> = None;
+        let mut range = interval;
+        for (object, candidate) in self.objects.iter().enumerate() {
+            if let Some(hit) = candidate.shape.intersect(ray, range) {
+                range.max = hit.t;
+                closest = Some(Intersection {
+                    t: hit.t,
+                    object,
+                    primitive: hit.primitive,
+                    barycentric: hit.barycentric,
+                });
             }
         }
         closest
@@ -239,9 +345,12 @@ impl Scene {
     /// Whether any object meets `ray` with `0 < t < t_max`: the shadow query.
     pub fn occluded(&self, ray: &Ray, t_max: f64) -> bool {
         let range = Interval::new(0.0, t_max);
-        self.objects
-            .iter()
-            .any(|object| object.shape.intersect(ray, range).is_some())
+        let occludes = |object: u32| self.objects[object as usize].shape.occludes(ray, range);
+        self.accel.unbounded.iter().any(|&object| occludes(object))
+            || self
+                .accel
+                .bvh
+                .any_hit(ray, range, |i, _| occludes(self.accel.bounded[i]))
     }
 
     /// The size of the scene: the diagonal of the box around its finite geometry, the camera
@@ -263,7 +372,7 @@ impl Scene {
     /// How far shadow and mirror rays start off the surface: `1e-6` of the scene's size,
     /// well inside the contract's "at most 1e-4 of the scene's size".
     pub fn ray_offset(&self) -> f64 {
-        1e-6 * self.size()
+        self.ray_offset
     }
 
     /// `V` of the infinite viewer: `−forward` of the camera.

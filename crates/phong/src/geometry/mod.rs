@@ -1,13 +1,19 @@
-//! Surfaces a ray can hit: analytic spheres and planes (triangle meshes come with `mesh`).
+//! Surfaces a ray can hit: analytic spheres and planes, and triangle meshes.
 //!
-//! Each shape answers two questions: at which `t` does a ray first meet it inside an interval,
-//! and what is its geometric normal at a point. Shapes know nothing of materials or lights.
+//! Each shape answers: where does a ray first meet it inside an interval (and, for a mesh,
+//! on which triangle and where on it), and does a ray meet it at all (for shadows). Shapes
+//! know nothing of materials or lights.
 
+pub mod mesh;
 mod plane;
 mod sphere;
+pub mod transform;
+pub mod triangle;
 
+pub use mesh::{Mesh, MeshShading};
 pub use plane::Plane;
 pub use sphere::Sphere;
+pub use transform::Transform;
 
 use crate::math::{Aabb, Interval, Ray, Vec3};
 
@@ -18,34 +24,75 @@ pub enum Shape {
     Sphere(Sphere),
     /// An infinite plane.
     Plane(Plane),
+    /// A triangle mesh with its own BVH.
+    Mesh(Box<Mesh>),
+}
+
+/// Where a ray met a shape.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct ShapeHit {
+    /// The ray parameter.
+    pub t: f64,
+    /// The triangle of a mesh (0 for other shapes).
+    pub primitive: u32,
+    /// The barycentric weights on that triangle (unused for other shapes).
+    pub barycentric: [f64; 3],
+}
+
+impl ShapeHit {
+    fn analytic(t: f64) -> Self {
+        Self {
+            t,
+            primitive: 0,
+            barycentric: [0.0; 3],
+        }
+    }
 }
 
 impl Shape {
-    /// The smallest `t` in `interval` (open) at which `ray` meets the shape.
+    /// The first hit of `ray` with the shape with `t` in `interval` (open).
     #[inline]
-    pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<f64> {
+    pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<ShapeHit> {
         match self {
-            Shape::Sphere(sphere) => sphere.intersect(ray, interval),
-            Shape::Plane(plane) => plane.intersect(ray, interval),
+            Shape::Sphere(sphere) => sphere.intersect(ray, interval).map(ShapeHit::analytic),
+            Shape::Plane(plane) => plane.intersect(ray, interval).map(ShapeHit::analytic),
+            Shape::Mesh(mesh) => mesh.intersect(ray, interval).map(|(t, hit)| ShapeHit {
+                t: hit.t,
+                primitive: t as u32,
+                barycentric: hit.barycentric,
+            }),
         }
     }
 
-    /// The unit geometric normal at a point `p` on the surface (outward for a sphere).
-    pub fn normal_at(&self, p: Vec3) -> Vec3 {
+    /// Whether `ray` meets the shape with `t` in `interval`.
+    #[inline]
+    pub fn occludes(&self, ray: &Ray, interval: Interval) -> bool {
         match self {
-            Shape::Sphere(sphere) => sphere.normal_at(p),
-            Shape::Plane(plane) => plane.normal,
+            Shape::Sphere(sphere) => sphere.intersect(ray, interval).is_some(),
+            Shape::Plane(plane) => plane.intersect(ray, interval).is_some(),
+            Shape::Mesh(mesh) => mesh.occludes(ray, interval),
         }
     }
 
-    /// A box around the shape's finite part: the sphere's box, or the plane's anchor point
-    /// (a plane is infinite; its point still tells how large the scene is).
+    /// The box around the shape, or `None` for an unbounded plane.
+    pub fn bounds(&self) -> Option<Aabb> {
+        match self {
+            Shape::Sphere(sphere) => Some(
+                Aabb::EMPTY
+                    .including(sphere.center - Vec3::splat(sphere.radius))
+                    .including(sphere.center + Vec3::splat(sphere.radius)),
+            ),
+            Shape::Plane(_) => None,
+            Shape::Mesh(mesh) => Some(mesh.bounds()),
+        }
+    }
+
+    /// A box around the shape's finite part, for the scene's size: the bounds, or the
+    /// plane's anchor point (a plane is infinite; its point still tells where the scene is).
     pub fn extent(&self) -> Aabb {
         match self {
-            Shape::Sphere(sphere) => Aabb::EMPTY
-                .including(sphere.center - Vec3::splat(sphere.radius))
-                .including(sphere.center + Vec3::splat(sphere.radius)),
             Shape::Plane(plane) => Aabb::EMPTY.including(plane.point),
+            other => other.bounds().unwrap_or(Aabb::EMPTY),
         }
     }
 
@@ -54,6 +101,7 @@ impl Shape {
         match self {
             Shape::Sphere(_) => "sphere",
             Shape::Plane(_) => "plane",
+            Shape::Mesh(_) => "mesh",
         }
     }
 }

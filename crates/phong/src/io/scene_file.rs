@@ -245,14 +245,9 @@ impl Reader<'_> {
         for table in root.array_of_tables("objects")? {
             objects.push(self.object(&table, &mut materials)?);
         }
-        Ok(Scene {
-            settings,
-            camera,
-            ambient,
-            lights,
-            materials,
-            objects,
-        })
+        Ok(Scene::new(
+            settings, camera, ambient, lights, materials, objects,
+        ))
     }
 
     fn render_settings(&self, table: &TableReader<'_, '_>) -> Result<RenderSettings> {
@@ -456,10 +451,10 @@ impl Reader<'_> {
                 path: key_path,
                 context: " (every material needs kd)".into(),
             };
-            materials.push(NamedMaterial {
-                name: name.get_ref().to_string(),
-                material: self.material(&material)?,
-            });
+            materials.push(NamedMaterial::new(
+                name.get_ref().to_string(),
+                self.material(&material)?,
+            ));
         }
         Ok(materials)
     }
@@ -539,10 +534,7 @@ fn default_material(materials: &mut Vec<NamedMaterial>) -> usize {
     if let Some(index) = materials.iter().position(|m| m.name == NAME) {
         return index;
     }
-    materials.push(NamedMaterial {
-        name: NAME.into(),
-        material: Material::mesh_default(),
-    });
+    materials.push(NamedMaterial::new(NAME, Material::mesh_default()));
     materials.len() - 1
 }
 

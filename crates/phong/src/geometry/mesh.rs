@@ -1,0 +1,659 @@
+//! A triangle mesh ready to render: world-space positions and unit normals, the triangles
+//! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
+//! vertex colours, the material of each triangle).
+
+use crate::accel::Bvh;
+use crate::color::Color;
+use crate::geometry::transform::Transform;
+use crate::geometry::triangle::{ShearedRay, TriangleHit, intersect_triangle};
+use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::mesh::{MeshData, NO_INDEX};
+
+/// How a mesh's surface normal and lighting vary across a triangle (SPEC §3, `shading`).
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub enum MeshShading {
+    /// The face normal everywhere on a triangle.
+    Flat,
+    /// Each light's diffuse + specular evaluated at the three corners and interpolated.
+    Gouraud,
+    /// Vertex normals interpolated and renormalised (the default).
+    #[default]
+    Phong,
+}
+
+/// A mesh in world space with its own BVH.
+#[derive(Clone, Debug, PartialEq)]
+pub struct Mesh {
+    positions: Vec<[f32; 3]>,
+    /// World-space unit normals (empty for flat shading).
+    normals: Vec<[f32; 3]>,
+    /// Per triangle, the corners' indices into `normals`; `None`: the same as the positions.
+    normal_indices: Option<Vec<[u32; 3]>>,
+    texcoords: Vec<[f32; 2]>,
+    texcoord_indices: Vec<[u32; 3]>,
+    colors: Vec<[f32; 3]>,
+    color_indices: Vec<[u32; 3]>,
+    /// Per triangle, the corners' indices into `positions`, in BVH order.
+    triangles: Vec<[u32; 3]>,
+    /// Per triangle, the scene material index; empty when every triangle has `material`.
+    triangle_materials: Vec<u32>,
+    /// The scene material of triangles without their own.
+    material: u32,
+    bvh: Bvh,
+    bounds: Aabb,
+    shading: MeshShading,
+}
+
+/// Why a mesh cannot be built.
+#[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
+pub enum MeshBuildError {
+    /// An index points past its array.
+    #[error("triangle {triangle} refers to {what} {index}, but there are only {count}")]
+    IndexOutOfRange {
+        /// The triangle (0-based, in file order).
+        triangle: usize,
+        /// `vertex`, `normal`, …
+        what: &'static str,
+        /// The index.
+        index: u32,
+        /// The length of the array.
+        count: usize,
+    },
+    /// A coordinate is NaN or infinite.
+    #[error("vertex {vertex} has a coordinate that is not a finite number")]
+    NonFinite {
+        /// The vertex.
+        vertex: usize,
+    },
+    /// No triangle is left to render.
+    #[error("the mesh has no triangles{}", if *.degenerate > 0 { format!(" ({} degenerate ones were skipped)", degenerate) } else { String::new() })]
+    Empty {
+        /// How many zero-area triangles were dropped.
+        degenerate: usize,
+    },
+}
+
+/// What shading needs of one triangle hit.
+#[derive(Clone, Copy, Debug, PartialEq)]
+pub struct MeshSurface {
+    /// Unit face normal (world, following the winding p0 → p1 → p2).
+    pub face_normal: Vec3,
+    /// Unit shading normal: the face normal (flat) or the interpolated vertex normal.
+    pub shading_normal: Vec3,
+    /// The scene material index.
+    pub material: usize,
+    /// Interpolated texture coordinates, if the triangle has them.
+    pub texcoord: Option<(f64, f64)>,
+    /// Interpolated vertex colour, if the mesh has them.
+    pub color: Option<Color>,
+}
+
+impl Mesh {
+    /// Builds a world-space mesh from file data.
+    ///
+    /// `material_of(i)` maps the file's material `i` (or `None`, for triangles without one)
+    /// to a scene material index. Zero-area triangles are dropped; their number is returned.
+    ///
+    /// # Errors
+    /// [`MeshBuildError`] for out-of-range indices, non-finite coordinates, or no triangles.
+    pub fn build(
+        data: &MeshData,
+        transform: &Transform,
+        shading: MeshShading,
+        material_of: impl Fn(Option<u32>) -> u32,
+    ) -> Result<(Self, usize), MeshBuildError> {
+        validate(data)?;
+        let keep: Vec<usize> = (0..data.triangle_count())
+            .filter(|&t| !is_degenerate(data, t))
+            .collect();
+        let degenerate = data.triangle_count() - keep.len();
+        if keep.is_empty() {
+            return Err(MeshBuildError::Empty { degenerate });
+        }
+        let prepared = transform.prepare();
+        let positions: Vec<[f32; 3]> = data
+            .positions
+            .iter()
+            .map(|p| prepared.point(to_vec3(p)).as_vec3().to_array())
+            .collect();
+        let (normals, normal_indices) = if shading == MeshShading::Flat {
+            (Vec::new(), None)
+        } else {
+            world_normals(data, &keep, |n| prepared.normal(n))
+        };
+        let per_triangle = |indices: &Vec<[u32; 3]>| -> Vec<[u32; 3]> {
+            if indices.is_empty() {
+                Vec::new()
+            } else {
+                keep.iter().map(|&t| indices[t]).collect()
+            }
+        };
+        let mut mesh = Self {
+            triangles: keep.iter().map(|&t| data.position_indices[t]).collect(),
+            normal_indices,
+            texcoord_indices: per_triangle(&data.texcoord_indices),
+            color_indices: per_triangle(&data.color_indices),
+            triangle_materials: if data.material_indices.is_empty() {
+                Vec::new()
+            } else {
+                keep.iter()
+                    .map(|&t| {
+                        let m = data.material_indices[t];
+                        material_of((m != NO_INDEX).then_some(m))
+                    })
+                    .collect()
+            },
+            material: material_of(None),
+            positions,
+            normals,
+            texcoords: data.texcoords.clone(),
+            colors: data.colors.clone(),
+            bvh: Bvh::default(),
+            bounds: Aabb::EMPTY,
+            shading,
+        };
+        mesh.build_bvh();
+        Ok((mesh, degenerate))
+    }
+
+    /// Builds the BVH and stores every per-triangle array in its order.
+    fn build_bvh(&mut self) {
+        let boxes: Vec<Aabb> = (0..self.triangles.len())
+            .map(|t| {
+                let [p0, p1, p2] = self.corners(t);
+                Aabb::EMPTY.including(p0).including(p1).including(p2)
+            })
+            .collect();
+        self.bounds = boxes.iter().fold(Aabb::EMPTY, |b, &t| b.union(t));
+        let (bvh, order) = Bvh::build(&boxes);
+        drop(boxes);
+        self.bvh = bvh;
+        permute(&mut self.triangles, &order);
+        if let Some(indices) = &mut self.normal_indices {
+            permute(indices, &order);
+        }
+        permute(&mut self.texcoord_indices, &order);
+        permute(&mut self.color_indices, &order);
+        permute(&mut self.triangle_materials, &order);
+    }
+
+    /// The number of triangles.
+    pub fn triangle_count(&self) -> usize {
+        self.triangles.len()
+    }
+
+    /// The world-space box around the mesh.
+    pub fn bounds(&self) -> Aabb {
+        self.bounds
+    }
+
+    /// How the mesh is shaded.
+    pub fn shading(&self) -> MeshShading {
+        self.shading
+    }
+
+    /// Bytes of the vertex and index arrays, and of the BVH (for the memory report).
+    pub fn memory_bytes(&self) -> (usize, usize) {
+        let arrays = self.positions.len() * 12
+            + self.normals.len() * 12
+            + self.normal_indices.as_ref().map_or(0, |n| n.len() * 12)
+            + self.texcoords.len() * 8
+            + self.texcoord_indices.len() * 12
+            + self.colors.len() * 12
+            + self.color_indices.len() * 12
+            + self.triangles.len() * 12
+            + self.triangle_materials.len() * 4;
+        (arrays, self.bvh.bytes())
+    }
+
+    /// The world-space corners of triangle `t`.
+    #[inline]
+    pub fn corners(&self, t: usize) -> [Vec3; 3] {
+        let [i0, i1, i2] = self.triangles[t];
+        [
+            to_vec3(&self.positions[i0 as usize]),
+            to_vec3(&self.positions[i1 as usize]),
+            to_vec3(&self.positions[i2 as usize]),
+        ]
+    }
+
+    /// The closest triangle `ray` meets with `t` in `interval`: its index and hit.
+    #[inline]
+    pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<(usize, TriangleHit)> {
+        let sheared = ShearedRay::new(ray);
+        let mut closest = None;
+        self.bvh.closest_hit(ray, interval, |t, range| {
+            let [p0, p1, p2] = self.corners(t);
+            let hit = intersect_triangle(&sheared, p0, p1, p2, range)?;
+            closest = Some((t, hit));
+            Some(hit.t)
+        });
+        closest
+    }
+
+    /// Whether any triangle meets `ray` with `t` in `interval`.
+    #[inline]
+    pub fn occludes(&self, ray: &Ray, interval: Interval) -> bool {
+        let sheared = ShearedRay::new(ray);
+        self.bvh.any_hit(ray, interval, |t, range| {
+            let [p0, p1, p2] = self.corners(t);
+            intersect_triangle(&sheared, p0, p1, p2, range).is_some()
+        })
+    }
+
+    /// The closest hit found by testing every triangle: the twin of [`Mesh::intersect`] for
+    /// property tests.
+    pub fn intersect_brute_force(
+        &self,
+        ray: &Ray,
+        interval: Interval,
+    ) -> Option<(usize, TriangleHit)> {
+        let sheared = ShearedRay::new(ray);
+        let mut closest = None;
+        crate::accel::closest_hit_brute_force(self.triangles.len(), interval, |t, range| {
+            let [p0, p1, p2] = self.corners(t);
+            let hit = intersect_triangle(&sheared, p0, p1, p2, range)?;
+            closest = Some((t, hit));
+            Some(hit.t)
+        });
+        closest
+    }
+
+    /// The unit face normal of triangle `t`, `(p1 − p0) × (p2 − p0)` normalised.
+    pub fn face_normal(&self, t: usize) -> Vec3 {
+        let [p0, p1, p2] = self.corners(t);
+        (p1 - p0).cross(p2 - p0).normalize_or_zero()
+    }
+
+    /// The unit normals at the three corners of triangle `t` (the face normal where a corner's
+    /// normal is zero, or for flat shading).
+    pub fn corner_normals(&self, t: usize) -> [Vec3; 3] {
+        let face = self.face_normal(t);
+        if self.normals.is_empty() {
+            return [face; 3];
+        }
+        let indices = match &self.normal_indices {
+            Some(indices) => indices[t],
+            None => self.triangles[t],
+        };
+        indices.map(|i| {
+            let n = to_vec3(&self.normals[i as usize]);
+            if n == Vec3::ZERO { face } else { n }
+        })
+    }
+
+    /// What shading needs at barycentric weights `b` of triangle `t`.
+    pub fn surface(&self, t: usize, b: [f64; 3]) -> MeshSurface {
+        let face_normal = self.face_normal(t);
+        let shading_normal = match self.shading {
+            MeshShading::Flat => face_normal,
+            MeshShading::Gouraud | MeshShading::Phong => {
+                let [n0, n1, n2] = self.corner_normals(t);
+                (b[0] * n0 + b[1] * n1 + b[2] * n2)
+                    .try_normalize()
+                    .unwrap_or(face_normal)
+            }
+        };
+        MeshSurface {
+            face_normal,
+            shading_normal,
+            material: self
+                .triangle_materials
+                .get(t)
+                .copied()
+                .unwrap_or(self.material) as usize,
+            texcoord: self.interpolate_texcoord(t, b),
+            color: self.interpolate_color(t, b),
+        }
+    }
+
+    fn interpolate_texcoord(&self, t: usize, b: [f64; 3]) -> Option<(f64, f64)> {
+        let indices = self.texcoord_indices.get(t)?;
+        if indices.contains(&NO_INDEX) {
+            return None;
+        }
+        let [u, v] = indices.iter().zip(b).fold([0.0, 0.0], |[u, v], (&i, w)| {
+            let uv = self.texcoords[i as usize];
+            [u + w * f64::from(uv[0]), v + w * f64::from(uv[1])]
+        });
+        Some((u, v))
+    }
+
+    fn interpolate_color(&self, t: usize, b: [f64; 3]) -> Option<Color> {
+        let indices = self.color_indices.get(t)?;
+        if indices.contains(&NO_INDEX) {
+            return None;
+        }
+        Some(
+            indices
+                .iter()
+                .zip(b)
+                .map(|(&i, w)| w * to_vec3(&self.colors[i as usize]))
+                .sum(),
+        )
+    }
+}
+
+fn to_vec3(p: &[f32; 3]) -> Vec3 {
+    Vec3::new(f64::from(p[0]), f64::from(p[1]), f64::from(p[2]))
+}
+
+/// `permuted[i] = original[order[i]]`, in place (no-op for an empty array).
+fn permute<T: Copy>(items: &mut Vec<T>, order: &[u32]) {
+    if items.is_empty() {
+        return;
+    }
+    *items = order.iter().map(|&i| items[i as usize]).collect();
+}
+
+/// Checks every index and coordinate, so that building and rendering cannot panic.
+fn validate(data: &MeshData) -> Result<(), MeshBuildError> {
+    if let Some(vertex) = data
+        .positions
+        .iter()
+        .position(|p| !p.iter().all(|c| c.is_finite()))
+    {
+        return Err(MeshBuildError::NonFinite { vertex });
+    }
+    let check = |indices: &[[u32; 3]], what, count: usize, allow_none: bool| {
+        for (triangle, corners) in indices.iter().enumerate() {
+            for &index in corners {
+                if (index as usize) >= count && !(allow_none && index == NO_INDEX) {
+                    return Err(MeshBuildError::IndexOutOfRange {
+                        triangle,
+                        what,
+                        index,
+                        count,
+                    });
+                }
+            }
+        }
+        Ok(())
+    };
+    let triangles = data.triangle_count();
+    check(
+        &data.position_indices,
+        "vertex",
+        data.positions.len(),
+        false,
+    )?;
+    check(&data.normal_indices, "normal", data.normals.len(), true)?;
+    check(
+        &data.texcoord_indices,
+        "texture coordinate",
+        data.texcoords.len(),
+        true,
+    )?;
+    check(&data.color_indices, "colour", data.colors.len(), true)?;
+    for (name, len) in [
+        ("normal", data.normal_indices.len()),
+        ("texture coordinate", data.texcoord_indices.len()),
+        ("colour", data.color_indices.len()),
+        ("material", data.material_indices.len()),
+    ] {
+        if len != 0 && len != triangles {
+            return Err(MeshBuildError::IndexOutOfRange {
+                triangle: len.min(triangles),
+                what: name,
+                index: 0,
+                count: len,
+            });
+        }
+    }
+    if let Some((triangle, &index)) = data
+        .material_indices
+        .iter()
+        .enumerate()
+        .find(|&(_, &m)| m != NO_INDEX && m as usize >= data.materials.len())
+    {
+        return Err(MeshBuildError::IndexOutOfRange {
+            triangle,
+            what: "material",
+            index,
+            count: data.materials.len(),
+        });
+    }
+    Ok(())
+}
+
+/// A triangle with a repeated corner or zero area.
+fn is_degenerate(data: &MeshData, t: usize) -> bool {
+    let [i0, i1, i2] = data.position_indices[t];
+    if i0 == i1 || i1 == i2 || i0 == i2 {
+        return true;
+    }
+    let [p0, p1, p2] = [i0, i1, i2].map(|i| to_vec3(&data.positions[i as usize]));
+    (p1 - p0).cross(p2 - p0) == Vec3::ZERO
+}
+
+/// World-space unit normals and, when the file has its own, per-corner indices into them.
+///
+/// Corners without a normal in the file get the area-weighted mean of the face normals of
+/// the triangles that share the vertex, computed in the file's coordinates (before the
+/// transform): the sum of the unnormalised cross products, which are twice the area times
+/// the normal.
+fn world_normals(
+    data: &MeshData,
+    keep: &[usize],
+    transform_normal: impl Fn(Vec3) -> Vec3,
+) -> (Vec<[f32; 3]>, Option<Vec<[u32; 3]>>) {
+    let corner_has_normal = |t: usize, corner: usize| {
+        data.normal_indices
+            .get(t)
+            .is_some_and(|n| n[corner] != NO_INDEX)
+    };
+    let mut vertex_sums = vec![Vec3::ZERO; data.positions.len()];
+    for &t in keep {
+        let corners = data.position_indices[t];
+        if (0..3).all(|c| corner_has_normal(t, c)) {
+            continue;
+        }
+        let [p0, p1, p2] = corners.map(|i| to_vec3(&data.positions[i as usize]));
+        let weighted = (p1 - p0).cross(p2 - p0);
+        for (corner, &vertex) in corners.iter().enumerate() {
+            if !corner_has_normal(t, corner) {
+                vertex_sums[vertex as usize] += weighted;
+            }
+        }
+    }
+    let computed = vertex_sums
+        .iter()
+        .map(|&n| transform_normal(n).as_vec3().to_array());
+    if data.normal_indices.is_empty() {
+        return (computed.collect(), None);
+    }
+    let file_count = data.normals.len() as u32;
+    let mut normals: Vec<[f32; 3]> = data
+        .normals
+        .iter()
+        .map(|n| transform_normal(to_vec3(n)).as_vec3().to_array())
+        .collect();
+    normals.extend(computed);
+    let indices = keep
+        .iter()
+        .map(|&t| {
+            let from_file = data.normal_indices[t];
+            let positions = data.position_indices[t];
+            [0, 1, 2].map(|c| {
+                if from_file[c] == NO_INDEX {
+                    file_count + positions[c]
+                } else {
+                    from_file[c]
+                }
+            })
+        })
+        .collect();
+    (normals, Some(indices))
+}
+
+/// An icosphere of unit radius about the origin: the icosahedron with each triangle split
+/// into four `level` times (20·4^level triangles), vertices pushed onto the sphere. Used by
+/// tests and benchmarks that need a mesh of a known size without files.
+pub fn icosphere(level: u32) -> MeshData {
+    let phi = (1.0 + 5f64.sqrt()) / 2.0;
+    let mut positions: Vec<Vec3> = [
+        (-1.0, phi, 0.0),
+        (1.0, phi, 0.0),
+        (-1.0, -phi, 0.0),
+        (1.0, -phi, 0.0),
+        (0.0, -1.0, phi),
+        (0.0, 1.0, phi),
+        (0.0, -1.0, -phi),
+        (0.0, 1.0, -phi),
+        (phi, 0.0, -1.0),
+        (phi, 0.0, 1.0),
+        (-phi, 0.0, -1.0),
+        (-phi, 0.0, 1.0),
+    ]
+    .iter()
+    .map(|&(x, y, z)| Vec3::new(x, y, z).normalize())
+    .collect();
+    let mut faces: Vec<[u32; 3]> = vec![
+        [0, 11, 5],
+        [0, 5, 1],
+        [0, 1, 7],
+        [0, 7, 10],
+        [0, 10, 11],
+        [1, 5, 9],
+        [5, 11, 4],
+        [11, 10, 2],
+        [10, 7, 6],
+        [7, 1, 8],
+        [3, 9, 4],
+        [3, 4, 2],
+        [3, 2, 6],
+        [3, 6, 8],
+        [3, 8, 9],
+        [4, 9, 5],
+        [2, 4, 11],
+        [6, 2, 10],
+        [8, 6, 7],
+        [9, 8, 1],
+    ];
+    for _ in 0..level {
+        let mut midpoints = std::collections::HashMap::new();
+        let mut midpoint = |a: u32, b: u32, positions: &mut Vec<Vec3>| -> u32 {
+            let key = (a.min(b), a.max(b));
+            *midpoints.entry(key).or_insert_with(|| {
+                positions.push((positions[a as usize] + positions[b as usize]).normalize());
+                positions.len() as u32 - 1
+            })
+        };
+        let mut next = Vec::with_capacity(faces.len() * 4);
+        for [a, b, c] in faces {
+            let ab = midpoint(a, b, &mut positions);
+            let bc = midpoint(b, c, &mut positions);
+            let ca = midpoint(c, a, &mut positions);
+            next.extend([[a, ab, ca], [b, bc, ab], [c, ca, bc], [ab, bc, ca]]);
+        }
+        faces = next;
+    }
+    MeshData {
+        positions: positions.iter().map(|p| p.as_vec3().to_array()).collect(),
+        position_indices: faces,
+        ..MeshData::default()
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn quad() -> MeshData {
+        // The unit square in the xz-plane at y = 0, as two triangles wound upwards (+y).
+        MeshData {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 1.0],
+                [1.0, 0.0, 1.0],
+                [1.0, 0.0, 0.0],
+            ],
+            position_indices: vec![[0, 1, 2], [0, 2, 3]],
+            ..MeshData::default()
+        }
+    }
+
+    fn build(data: &MeshData, shading: MeshShading) -> Mesh {
+        Mesh::build(data, &Transform::default(), shading, |_| 0)
+            .unwrap()
+            .0
+    }
+
+    #[test]
+    fn the_face_normal_follows_the_winding() {
+        let mesh = build(&quad(), MeshShading::Flat);
+        for t in 0..2 {
+            assert_eq!(mesh.face_normal(t), Vec3::Y);
+        }
+    }
+
+    #[test]
+    fn vertex_normals_are_area_weighted() {
+        // Two triangles meet at vertex 0: one in the xz-plane (normal +y, area 2), one in
+        // the xy-plane (normal +z, area 0.5). The weighted mean is (0, 2, 0.5) normalised.
+        let data = MeshData {
+            positions: vec![
+                [0.0, 0.0, 0.0],
+                [0.0, 0.0, 2.0],
+                [2.0, 0.0, 0.0],
+                [1.0, 0.0, 0.0],
+                [0.0, 1.0, 0.0],
+            ],
+            position_indices: vec![[0, 1, 2], [0, 3, 4]],
+            ..MeshData::default()
+        };
+        let mesh = build(&data, MeshShading::Phong);
+        let t = (0..2).find(|&t| mesh.triangles[t] == [0, 1, 2]).unwrap();
+        let [n0, _, _] = mesh.corner_normals(t);
+        assert!((n0 - Vec3::new(0.0, 2.0, 0.5).normalize()).length() < 1e-6);
+    }
+
+    #[test]
+    fn degenerate_triangles_are_skipped_and_counted() {
+        let mut data = quad();
+        data.position_indices.push([0, 0, 1]);
+        data.positions.push([2.0, 0.0, 0.0]);
+        data.position_indices.push([0, 3, 4]); // collinear: zero area
+        let (mesh, degenerate) =
+            Mesh::build(&data, &Transform::default(), MeshShading::Phong, |_| 0).unwrap();
+        assert_eq!(degenerate, 2);
+        assert_eq!(mesh.triangle_count(), 2);
+    }
+
+    #[test]
+    fn an_out_of_range_index_is_an_error_not_a_panic() {
+        let mut data = quad();
+        data.position_indices.push([0, 1, 9]);
+        let error = Mesh::build(&data, &Transform::default(), MeshShading::Phong, |_| 0);
+        assert!(matches!(
+            error,
+            Err(MeshBuildError::IndexOutOfRange {
+                index: 9,
+                count: 4,
+                ..
+            })
+        ));
+    }
+
+    #[test]
+    fn a_ray_down_onto_the_quad_hits_it_at_its_height() {
+        let mesh = build(&quad(), MeshShading::Flat);
+        let ray = Ray::new(Vec3::new(0.3, 2.0, 0.6), Vec3::new(0.0, -1.0, 0.0));
+        let (_, hit) = mesh.intersect(&ray, Interval::POSITIVE).unwrap();
+        assert_eq!(hit.t, 2.0);
+        assert!(mesh.occludes(&ray, Interval::new(0.0, 3.0)));
+        assert!(!mesh.occludes(&ray, Interval::new(0.0, 1.5)));
+    }
+
+    #[test]
+    fn an_icosphere_has_twenty_times_four_to_the_level_triangles() {
+        assert_eq!(icosphere(0).triangle_count(), 20);
+        assert_eq!(icosphere(2).triangle_count(), 320);
+        let mesh = build(&icosphere(2), MeshShading::Phong);
+        // Vertex normals of a sphere point outwards: at the top vertex-ish hit, n ≈ p.
+        let ray = Ray::new(Vec3::new(0.0, 5.0, 0.0), Vec3::new(0.0, -1.0, 0.0));
+        let (t, hit) = mesh.intersect(&ray, Interval::POSITIVE).unwrap();
+        let normal = mesh.surface(t, hit.barycentric).shading_normal;
+        assert!(normal.y > 0.99);
+    }
+}
