@@ -42,6 +42,8 @@ pub struct Camera {
     pub true_up: Vec3,
     /// Perspective or orthographic.
     pub projection: Projection,
+    /// `tan(fov_y/2)`, computed once (perspective only).
+    tan_half_fov_y: f64,
 }
 
 /// Why a camera cannot be built.
@@ -75,12 +77,17 @@ impl Camera {
             .try_normalize()
             .ok_or(CameraError::UpParallelToView)?;
         let true_up = right.cross(forward);
+        let tan_half_fov_y = match projection {
+            Projection::Perspective { fov_y_degrees } => (fov_y_degrees.to_radians() / 2.0).tan(),
+            Projection::Orthographic { .. } => 0.0,
+        };
         Ok(Self {
             position,
             forward,
             right,
             true_up,
             projection,
+            tan_half_fov_y,
         })
     }
 
@@ -92,8 +99,8 @@ impl Camera {
         let sx = 2.0 * px / width - 1.0;
         let sy = 1.0 - 2.0 * py / height;
         match self.projection {
-            Projection::Perspective { fov_y_degrees } => {
-                let tan_half = (fov_y_degrees.to_radians() / 2.0).tan();
+            Projection::Perspective { .. } => {
+                let tan_half = self.tan_half_fov_y;
                 let direction = self.forward
                     + sx * tan_half * aspect * self.right
                     + sy * tan_half * self.true_up;

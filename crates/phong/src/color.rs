@@ -29,7 +29,8 @@ impl Encoding {
             Encoding::Linear => clamped,
             Encoding::Srgb => srgb_from_linear(clamped),
         };
-        (255.0 * curved + 0.5).floor() as u8
+        // `curved` is in [0, 1], so the value is in [0.5, 255.5] and truncation is the floor.
+        (255.0 * curved + 0.5) as u8
     }
 
     /// The three 8-bit values of a colour.

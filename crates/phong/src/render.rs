@@ -11,7 +11,7 @@ use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 use crate::color::Color;
 use crate::geometry::{MeshShading, Shape};
 use crate::image::Framebuffer;
-use crate::light::Light;
+use crate::light::{Incidence, Light};
 use crate::material::Material;
 use crate::math::{Interval, Ray, Vec3};
 use crate::scene::{Intersection, NamedMaterial, Scene};
@@ -134,6 +134,13 @@ where
 pub fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Color {
     let settings = &scene.settings;
     let samples = settings.samples.max(1);
+    if samples == 1 {
+        let ray = scene
+            .camera
+            .pixel_center_ray(x, y, settings.width, settings.height);
+        stats.primary_rays += 1;
+        return trace(scene, &ray, 0, stats);
+    }
     let mut sum = Color::ZERO;
     for sample in 0..samples {
         let (dx, dy) = sample_offset(sample);
@@ -146,11 +153,7 @@ pub fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> C
         stats.primary_rays += 1;
         sum += trace(scene, &ray, 0, stats);
     }
-    if samples == 1 {
-        sum
-    } else {
-        sum / f64::from(samples)
-    }
+    sum / f64::from(samples)
 }
 
 /// Where sample `i` of a pixel falls, as an offset from its top-left corner in `[0, 1)²`.
@@ -318,26 +321,26 @@ pub fn shade(
     };
     let mut terms = Terms::unlit(material, scene.ambient);
     for light in &scene.lights {
-        let unshadowed = match &surface.gouraud {
-            Some(corners) => gouraud_light_terms(scene, ray, corners, material, light),
-            None => light.incidence(surface.point).and_then(|incidence| {
-                (surface.normal.dot(incidence.to_light) > 0.0)
-                    .then(|| light_terms(material, &frame, &incidence, 1.0, settings.model))
-            }),
-        };
-        let Some(light_share) = unshadowed else {
+        let Some(incidence) = light.incidence(surface.point) else {
             continue;
         };
-        if light_share == LightTerms::default() {
+        let unshadowed = match &surface.gouraud {
+            Some(corners) => gouraud_light_terms(scene, ray, corners, material, light),
+            None if surface.normal.dot(incidence.to_light) > 0.0 => {
+                light_terms(material, &frame, &incidence, 1.0, settings.model)
+            }
+            None => continue,
+        };
+        if unshadowed == LightTerms::default() {
             continue;
         }
         if settings.shadows && light.casts_shadows() {
             stats.shadow_rays += 1;
-            if is_blocked(scene, &surface, light) {
+            if is_blocked(scene, &surface, &incidence, light.position()) {
                 continue;
             }
         }
-        terms.add_light(light_share);
+        terms.add_light(unshadowed);
     }
     if material.is_mirror() && depth < settings.max_depth {
         let direction = reflect(surface.to_eye, surface.normal);
@@ -357,7 +360,7 @@ fn gouraud_light_terms(
     corners: &GouraudCorners,
     material: &Material,
     light: &Light,
-) -> Option<LightTerms> {
+) -> LightTerms {
     let mut sum = LightTerms::default();
     for ((position, normal), weight) in corners
         .positions
@@ -380,17 +383,19 @@ fn gouraud_light_terms(
         sum.diffuse += weight * corner.diffuse;
         sum.specular += weight * corner.specular;
     }
-    Some(sum)
+    sum
 }
 
 /// `s_l = 0`: whether a surface lies strictly between the point and the light (towards
 /// infinity for a light without a position).
-pub fn is_blocked(scene: &Scene, surface: &SurfacePoint, light: &Light) -> bool {
-    let Some(incidence) = light.incidence(surface.point) else {
-        return false;
-    };
+pub fn is_blocked(
+    scene: &Scene,
+    surface: &SurfacePoint,
+    incidence: &Incidence,
+    light_position: Option<Vec3>,
+) -> bool {
     let shadow_ray = spawn_ray(scene, surface, incidence.to_light);
-    let t_max = match light.position() {
+    let t_max = match light_position {
         Some(position) => (position - shadow_ray.origin).length() - scene.ray_offset(),
         None => f64::INFINITY,
     };

@@ -22,6 +22,11 @@ impl Sphere {
     pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<f64> {
         let oc = ray.origin - self.center;
         let b = oc.dot(ray.direction);
+        let c = oc.length_squared() - self.radius * self.radius;
+        // Outside the sphere and moving away from it: both roots are negative.
+        if c > 0.0 && b > 0.0 {
+            return None;
+        }
         let off_axis = oc - b * ray.direction;
         let discriminant = self.radius * self.radius - off_axis.length_squared();
         if discriminant < 0.0 {
@@ -32,7 +37,6 @@ impl Sphere {
         if q == 0.0 {
             return None;
         }
-        let c = oc.length_squared() - self.radius * self.radius;
         let (t_a, t_b) = (c / q, q);
         let (near, far) = if t_a <= t_b { (t_a, t_b) } else { (t_b, t_a) };
         if interval.surrounds(near) {
