@@ -135,6 +135,8 @@ pub struct Scene {
     accel: SceneAccel,
     /// `1e-6` of the scene's size: how far spawned rays start off their surface.
     ray_offset: f64,
+    /// What the user should know that is not an error (skipped triangles, missing MTL, …).
+    pub warnings: Vec<String>,
 }
 
 /// The scene's top-level acceleration: a BVH over objects with bounds (spheres, meshes),
@@ -261,6 +263,7 @@ impl Scene {
                 unbounded,
             },
             ray_offset: 0.0,
+            warnings: Vec::new(),
         };
         scene.ray_offset = 1e-6 * scene.size();
         scene

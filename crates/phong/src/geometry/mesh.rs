@@ -92,7 +92,9 @@ impl Mesh {
     /// Builds a world-space mesh from file data.
     ///
     /// `material_of(i)` maps the file's material `i` (or `None`, for triangles without one)
-    /// to a scene material index. Zero-area triangles are dropped; their number is returned.
+    /// to a scene material index. With `use_vertex_colors` false (the scene's material
+    /// overrides the file's), vertex colours are dropped. Zero-area triangles are dropped;
+    /// their number is returned.
     ///
     /// # Errors
     /// [`MeshBuildError`] for out-of-range indices, non-finite coordinates, or no triangles.
@@ -101,6 +103,7 @@ impl Mesh {
         transform: &Transform,
         shading: MeshShading,
         material_of: impl Fn(Option<u32>) -> u32,
+        use_vertex_colors: bool,
     ) -> Result<(Self, usize), MeshBuildError> {
         validate(data)?;
         let keep: Vec<usize> = (0..data.triangle_count())
@@ -132,7 +135,11 @@ impl Mesh {
             triangles: keep.iter().map(|&t| data.position_indices[t]).collect(),
             normal_indices,
             texcoord_indices: per_triangle(&data.texcoord_indices),
-            color_indices: per_triangle(&data.color_indices),
+            color_indices: if use_vertex_colors {
+                per_triangle(&data.color_indices)
+            } else {
+                Vec::new()
+            },
             triangle_materials: if data.material_indices.is_empty() {
                 Vec::new()
             } else {
@@ -147,7 +154,11 @@ impl Mesh {
             positions,
             normals,
             texcoords: data.texcoords.clone(),
-            colors: data.colors.clone(),
+            colors: if use_vertex_colors {
+                data.colors.clone()
+            } else {
+                Vec::new()
+            },
             bvh: Bvh::default(),
             bounds: Aabb::EMPTY,
             shading,
@@ -574,7 +585,7 @@ mod tests {
     }
 
     fn build(data: &MeshData, shading: MeshShading) -> Mesh {
-        Mesh::build(data, &Transform::default(), shading, |_| 0)
+        Mesh::build(data, &Transform::default(), shading, |_| 0, true)
             .unwrap()
             .0
     }
@@ -614,8 +625,14 @@ mod tests {
         data.position_indices.push([0, 0, 1]);
         data.positions.push([2.0, 0.0, 0.0]);
         data.position_indices.push([0, 3, 4]); // collinear: zero area
-        let (mesh, degenerate) =
-            Mesh::build(&data, &Transform::default(), MeshShading::Phong, |_| 0).unwrap();
+        let (mesh, degenerate) = Mesh::build(
+            &data,
+            &Transform::default(),
+            MeshShading::Phong,
+            |_| 0,
+            true,
+        )
+        .unwrap();
         assert_eq!(degenerate, 2);
         assert_eq!(mesh.triangle_count(), 2);
     }
@@ -624,7 +641,13 @@ mod tests {
     fn an_out_of_range_index_is_an_error_not_a_panic() {
         let mut data = quad();
         data.position_indices.push([0, 1, 9]);
-        let error = Mesh::build(&data, &Transform::default(), MeshShading::Phong, |_| 0);
+        let error = Mesh::build(
+            &data,
+            &Transform::default(),
+            MeshShading::Phong,
+            |_| 0,
+            true,
+        );
         assert!(matches!(
             error,
             Err(MeshBuildError::IndexOutOfRange {

@@ -3,6 +3,7 @@
 
 pub mod location;
 pub mod mesh_error;
+pub mod mesh_file;
 pub mod scene_file;
 
 pub use location::Location;

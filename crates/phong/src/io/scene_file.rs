@@ -8,6 +8,7 @@
 use std::fmt;
 use std::ops::Range;
 use std::path::{Path, PathBuf};
+use std::sync::Arc;
 
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
@@ -15,10 +16,12 @@ use toml::de::{DeTable, DeValue};
 use super::location::{LineIndex, Location};
 use crate::camera::{Camera, CameraError, Projection};
 use crate::color::{Color, Encoding};
-use crate::geometry::{Plane, Shape, Sphere};
+use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere, Transform};
+use crate::io::MeshError;
 use crate::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use crate::material::Material;
 use crate::math::Vec3;
+use crate::mesh::MeshData;
 use crate::scene::{Limits, NamedMaterial, Object, RenderSettings, Scene};
 use crate::shading::{SpecularModel, Viewer};
 
@@ -119,9 +122,9 @@ pub enum SceneErrorKind {
     /// A radius, scale or height that is not positive.
     #[error("{0} is not positive; it must be greater than 0")]
     NotPositive(String),
-    /// `type = "mesh"`, which is not implemented yet.
-    #[error("mesh objects are not supported yet; use spheres and planes")]
-    MeshNotSupported,
+    /// The mesh file of a `type = "mesh"` object cannot be used.
+    #[error("{0}")]
+    Mesh(String),
 }
 
 /// A scene file that could not be read or used.
@@ -140,7 +143,28 @@ pub enum LoadError {
     Scene(#[from] SceneError),
 }
 
-/// Reads and validates the scene file at `path`.
+/// How a scene file reaches the mesh files it names.
+pub struct SceneOptions<'a> {
+    /// The folder that `file = ...` paths are relative to (the scene file's folder).
+    pub base_dir: PathBuf,
+    /// Reads a mesh file (the path is already joined to `base_dir`).
+    pub load_mesh: &'a dyn Fn(&Path) -> Result<MeshData, MeshError>,
+    /// The largest scene accepted.
+    pub limits: Limits,
+}
+
+impl SceneOptions<'_> {
+    /// Mesh paths relative to `base_dir`, read from the file system.
+    pub fn from_files(base_dir: impl Into<PathBuf>) -> SceneOptions<'static> {
+        SceneOptions {
+            base_dir: base_dir.into(),
+            load_mesh: &super::mesh_file::load_mesh,
+            limits: Limits::default(),
+        }
+    }
+}
+
+/// Reads and validates the scene file at `path`; mesh files are found relative to it.
 ///
 /// # Errors
 /// [`LoadError::Read`] when the file cannot be read, [`LoadError::Scene`] when it is invalid.
@@ -149,14 +173,32 @@ pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
         path: path.to_owned(),
         source,
     })?;
-    Ok(parse_scene(&text, &path.display().to_string())?)
+    let base_dir = path.parent().map(Path::to_owned).unwrap_or_default();
+    Ok(parse_scene_with(
+        &text,
+        &path.display().to_string(),
+        &SceneOptions::from_files(base_dir),
+    )?)
 }
 
-/// Parses and validates a scene from `text`; `file` names it in error messages.
+/// Parses and validates a scene from `text`; `file` names it in error messages, and mesh
+/// files are read relative to the current folder.
 ///
 /// # Errors
 /// The first problem found, with its location and key.
 pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
+    parse_scene_with(text, file, &SceneOptions::from_files(""))
+}
+
+/// Parses and validates a scene from `text`, reading mesh files through `options`.
+///
+/// # Errors
+/// The first problem found, with its location and key.
+pub fn parse_scene_with(
+    text: &str,
+    file: &str,
+    options: &SceneOptions<'_>,
+) -> Result<Scene, SceneError> {
     let index = LineIndex::new(file, text);
     let document = DeTable::parse(text).map_err(|error| SceneError {
         location: index.locate(error.span().map_or(0, |span| span.start)),
@@ -165,7 +207,9 @@ pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
     })?;
     let reader = Reader {
         index: &index,
-        limits: Limits::default(),
+        limits: options.limits,
+        options,
+        warnings: std::cell::RefCell::new(Vec::new()),
     };
     let root = TableReader {
         reader: &reader,
@@ -183,6 +227,9 @@ type Value<'i> = Spanned<DeValue<'i>>;
 struct Reader<'a> {
     index: &'a LineIndex<'a>,
     limits: Limits,
+    options: &'a SceneOptions<'a>,
+    /// Things the user should know that are not errors (from mesh files).
+    warnings: std::cell::RefCell<Vec<String>>,
 }
 
 /// One table of the document, with its dotted path for messages.
@@ -245,9 +292,9 @@ impl Reader<'_> {
         for table in root.array_of_tables("objects")? {
             objects.push(self.object(&table, &mut materials)?);
         }
-        Ok(Scene::new(
-            settings, camera, ambient, lights, materials, objects,
-        ))
+        let mut scene = Scene::new(settings, camera, ambient, lights, materials, objects);
+        scene.warnings = self.warnings.take();
+        Ok(scene)
     }
 
     fn render_settings(&self, table: &TableReader<'_, '_>) -> Result<RenderSettings> {
@@ -500,31 +547,143 @@ impl Reader<'_> {
                     normal: table.required(table.direction("normal"), "normal")?,
                 })
             }
-            _ => return Err(table.error_at("type", SceneErrorKind::MeshNotSupported)),
+            _ => {
+                let table = table.with_context(" (a mesh needs it)");
+                table.check_keys(&[
+                    "type",
+                    "file",
+                    "material",
+                    "shading",
+                    "translate",
+                    "rotate",
+                    "scale",
+                ])?;
+                let scene_material = self.object_material(&table, materials)?;
+                return self.mesh(&table, scene_material, materials);
+            }
         };
-        let material = match table.string("material")? {
-            Some(name) => materials
-                .iter()
-                .position(|m| m.name == name)
-                .ok_or_else(|| {
-                    let known: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
-                    table.error_at(
-                        "material",
-                        SceneErrorKind::UndefinedMaterial {
-                            suggestion: did_you_mean(name, &known),
-                            known: if known.is_empty() {
-                                "none".into()
-                            } else {
-                                known.join(", ")
-                            },
-                            name: name.to_owned(),
-                        },
-                    )
-                })?,
+        let material = match self.object_material(table, materials)? {
+            Some(index) => index,
             None => default_material(materials),
         };
         Ok(Object { shape, material })
     }
+
+    /// The scene material an object names with `material`, if it names one.
+    fn object_material(
+        &self,
+        table: &TableReader<'_, '_>,
+        materials: &[NamedMaterial],
+    ) -> Result<Option<usize>> {
+        let Some(name) = table.string("material")? else {
+            return Ok(None);
+        };
+        let found = materials.iter().position(|m| m.name == name);
+        found.map(Some).ok_or_else(|| {
+            let known: Vec<&str> = materials.iter().map(|m| m.name.as_str()).collect();
+            table.error_at(
+                "material",
+                SceneErrorKind::UndefinedMaterial {
+                    suggestion: did_you_mean(name, &known),
+                    known: if known.is_empty() {
+                        "none".into()
+                    } else {
+                        known.join(", ")
+                    },
+                    name: name.to_owned(),
+                },
+            )
+        })
+    }
+
+    /// A `type = "mesh"` object: the file is read, transformed and given its materials.
+    fn mesh(
+        &self,
+        table: &TableReader<'_, '_>,
+        scene_material: Option<usize>,
+        materials: &mut Vec<NamedMaterial>,
+    ) -> Result<Object> {
+        let file = table.required(table.string("file"), "file")?;
+        let shading = table
+            .choice(
+                "shading",
+                &[
+                    ("flat", MeshShading::Flat),
+                    ("gouraud", MeshShading::Gouraud),
+                    ("phong", MeshShading::Phong),
+                ],
+            )?
+            .unwrap_or_default();
+        let scale = match table.value("scale") {
+            Some(value) if matches!(value.get_ref(), DeValue::Array(_)) => {
+                table.triple(value, "scale", "a number or [sx, sy, sz]")?
+            }
+            Some(_) => Vec3::splat(table.required(table.number("scale"), "scale")?),
+            None => Vec3::ONE,
+        };
+        if scale.min_element() <= 0.0 {
+            return Err(table.error_at(
+                "scale",
+                SceneErrorKind::NotPositive(scale.min_element().to_string()),
+            ));
+        }
+        let transform = Transform {
+            scale,
+            rotate_degrees: table.vec3("rotate")?.unwrap_or(Vec3::ZERO),
+            translate: table.vec3("translate")?.unwrap_or(Vec3::ZERO),
+        };
+        let path = self.options.base_dir.join(file);
+        let data = (self.options.load_mesh)(&path)
+            .map_err(|error| table.error_at("file", SceneErrorKind::Mesh(error.to_string())))?;
+        let file_materials = match scene_material {
+            Some(_) => Vec::new(),
+            None => mesh_materials(&data, file, materials),
+        };
+        let fallback = scene_material.unwrap_or_else(|| default_material(materials));
+        let material_of = |index: Option<u32>| -> u32 {
+            let from_file = index.and_then(|i| file_materials.get(i as usize).copied());
+            from_file.unwrap_or(fallback) as u32
+        };
+        let use_file_appearance = scene_material.is_none();
+        let (mesh, degenerate) =
+            Mesh::build(&data, &transform, shading, material_of, use_file_appearance).map_err(
+                |error| {
+                    table.error_at(
+                        "file",
+                        SceneErrorKind::Mesh(format!("{}: {error}", path.display())),
+                    )
+                },
+            )?;
+        let mut warnings = self.warnings.borrow_mut();
+        warnings.extend(data.warnings.iter().cloned());
+        if degenerate > 0 {
+            warnings.push(format!(
+                "{}: skipped {degenerate} degenerate (zero-area) triangle{}",
+                path.display(),
+                if degenerate == 1 { "" } else { "s" }
+            ));
+        }
+        Ok(Object {
+            shape: Shape::Mesh(Box::new(mesh)),
+            material: fallback,
+        })
+    }
+}
+
+/// Adds a mesh file's materials to the scene's; returns their scene indices.
+fn mesh_materials(data: &MeshData, file: &str, materials: &mut Vec<NamedMaterial>) -> Vec<usize> {
+    data.materials
+        .iter()
+        .map(|m| {
+            materials.push(NamedMaterial {
+                name: format!("{file}:{}", m.name),
+                material: m.material.clone(),
+                diffuse_texture: m.diffuse_texture.clone().map(Arc::new),
+                ka_follows_kd: !m.ka_from_file,
+            });
+            materials.len() - 1
+        })
+        .collect()
 }
 
 /// The index of the material that objects without a `material` key get (`kd = 0.8`),
@@ -534,7 +693,10 @@ fn default_material(materials: &mut Vec<NamedMaterial>) -> usize {
     if let Some(index) = materials.iter().position(|m| m.name == NAME) {
         return index;
     }
-    materials.push(NamedMaterial::new(NAME, Material::mesh_default()));
+    materials.push(NamedMaterial {
+        ka_follows_kd: true,
+        ..NamedMaterial::new(NAME, Material::mesh_default())
+    });
     materials.len() - 1
 }
 
@@ -899,6 +1061,92 @@ fn edit_distance(a: &str, b: &str) -> usize {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    use crate::geometry::mesh::icosphere;
+    use crate::io::MeshPlace;
+
+    fn sphere_mesh(path: &Path) -> Result<MeshData, MeshError> {
+        if path.ends_with("ball.obj") {
+            Ok(icosphere(3))
+        } else {
+            Err(MeshError::Malformed {
+                path: path.to_owned(),
+                place: MeshPlace::Line { line: 2, column: 1 },
+                message: "face index 7 is out of range; the file has 3 vertices".into(),
+            })
+        }
+    }
+
+    fn with_mesh(object: &str) -> Result<Scene, SceneError> {
+        let text = format!(
+            "[render]\nwidth = 9\nheight = 9\n[camera]\nposition = [0.0, 0.0, 5.0]\n\
+             look_at = [0.0, 0.0, 0.0]\n[[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 5.0]\n\
+             [materials.red]\nkd = [1.0, 0.0, 0.0]\n[[objects]]\ntype = \"mesh\"\n{object}\n"
+        );
+        let options = SceneOptions {
+            base_dir: PathBuf::from("meshes"),
+            load_mesh: &sphere_mesh,
+            limits: Limits::default(),
+        };
+        parse_scene_with(&text, "m.toml", &options)
+    }
+
+    #[test]
+    fn a_mesh_object_is_loaded_relative_to_the_scene_and_transformed() {
+        let scene =
+            with_mesh("file = \"ball.obj\"\nscale = 2.0\ntranslate = [1.0, 0.0, 0.0]").unwrap();
+        let Shape::Mesh(mesh) = &scene.objects[0].shape else {
+            panic!("a mesh");
+        };
+        assert_eq!(mesh.triangle_count(), 1280);
+        // Unit icosphere scaled by 2 and moved by +1 in x: x from −1 to 3.
+        let bounds = mesh.bounds();
+        assert!((bounds.min.x + 1.0).abs() < 1e-6 && (bounds.max.x - 3.0).abs() < 1e-6);
+        // No material anywhere: the default, kd = 0.8.
+        assert_eq!(
+            scene.materials[scene.objects[0].material].material.kd,
+            Color::splat(0.8)
+        );
+    }
+
+    #[test]
+    fn the_scene_material_overrides_the_mesh_file() {
+        let scene = with_mesh("file = \"ball.obj\"\nmaterial = \"red\"").unwrap();
+        assert_eq!(scene.materials[scene.objects[0].material].name, "red");
+    }
+
+    #[test]
+    fn a_broken_mesh_file_is_reported_at_the_file_key_with_its_own_location() {
+        let error = with_mesh("file = \"broken.obj\"").unwrap_err();
+        let message = error.to_string();
+        assert!(
+            message.starts_with("m.toml:14:8: objects[0].file: "),
+            "{message}"
+        );
+        assert!(
+            message.contains("broken.obj:2:1: face index 7"),
+            "{message}"
+        );
+    }
+
+    #[test]
+    fn mesh_keys_of_other_objects_are_unknown() {
+        let error = with_mesh("file = \"ball.obj\"\nradius = 1.0").unwrap_err();
+        assert!(
+            matches!(error.kind, SceneErrorKind::UnknownKey { .. }),
+            "{error}"
+        );
+        let error = with_mesh("file = \"ball.obj\"\nscale = 0.0").unwrap_err();
+        assert!(
+            matches!(error.kind, SceneErrorKind::NotPositive(_)),
+            "{error}"
+        );
+        let error = with_mesh("file = \"ball.obj\"\nshading = \"smooth\"").unwrap_err();
+        assert!(
+            matches!(error.kind, SceneErrorKind::UnknownChoice { .. }),
+            "{error}"
+        );
+    }
 
     #[test]
     fn edit_distance_counts_single_character_edits() {
