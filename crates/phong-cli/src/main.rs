@@ -44,6 +44,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     scene
         .apply_overrides(&overrides(args), &Limits::default())
         .context("a command-line flag is out of range")?;
+    print_warnings(&scene);
     let output = args
         .output
         .clone()
@@ -80,8 +81,16 @@ fn run_render(args: &RenderArgs) -> Result<()> {
 
 fn run_check(args: &CheckArgs) -> Result<()> {
     let scene: Scene = load_scene(&args.scene)?;
+    print_warnings(&scene);
     println!("{}", report::describe(&args.scene, &scene));
     Ok(())
+}
+
+/// Each warning of the scene, once, on stderr.
+fn print_warnings(scene: &Scene) {
+    for warning in &scene.warnings {
+        eprintln!("warning: {warning}");
+    }
 }
 
 fn overrides(args: &RenderArgs) -> RenderOverrides {

@@ -113,13 +113,20 @@ pub fn describe(path: &Path, scene: &Scene) -> String {
     ));
     lines.push(format!(
         "  objects: {}",
-        count_kinds(scene.objects.iter().map(|object| shape_kind(&object.shape)))
+        count_kinds(scene.objects.iter().map(|object| object.shape.kind()))
     ));
+    let triangles: usize = scene
+        .objects
+        .iter()
+        .map(|object| match &object.shape {
+            Shape::Mesh(mesh) => mesh.triangle_count(),
+            _ => 0,
+        })
+        .sum();
+    if triangles > 0 {
+        lines.push(format!("  triangles: {triangles}"));
+    }
     lines.join("\n")
-}
-
-fn shape_kind(shape: &Shape) -> &'static str {
-    shape.kind()
 }
 
 /// `2 point, 1 spot` from a list of kinds, in first-seen order; `none` when empty.

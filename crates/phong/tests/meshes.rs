@@ -1,0 +1,105 @@
+//! Meshes against their brute-force twins and against cracks: the BVH finds exactly the hit
+//! that testing every triangle finds, and rays through the shared edges and vertices of a
+//! closed mesh never slip through.
+
+use phong::geometry::mesh::{Mesh, MeshShading, icosphere};
+use phong::geometry::{Transform, triangle::ShearedRay};
+use phong::math::{Interval, Ray, Vec3};
+use phong::mesh::MeshData;
+use proptest::prelude::*;
+
+fn build(data: &MeshData) -> Mesh {
+    Mesh::build(data, &Transform::default(), MeshShading::Phong, |_| 0, true)
+        .expect("a valid mesh")
+        .0
+}
+
+/// A mesh of `count` random triangles inside the box [−1, 1]³.
+fn random_mesh() -> impl Strategy<Value = MeshData> {
+    prop::collection::vec(prop::array::uniform9(-1.0f32..1.0), 1..200).prop_map(|triangles| {
+        let mut data = MeshData::default();
+        for (t, corners) in triangles.iter().enumerate() {
+            for c in 0..3 {
+                data.positions
+                    .push([corners[3 * c], corners[3 * c + 1], corners[3 * c + 2]]);
+            }
+            let first = 3 * t as u32;
+            data.position_indices.push([first, first + 1, first + 2]);
+        }
+        data
+    })
+}
+
+fn random_ray() -> impl Strategy<Value = Ray> {
+    (
+        prop::array::uniform3(-3.0f64..3.0),
+        prop::array::uniform3(-1.0f64..1.0),
+    )
+        .prop_filter_map("a direction", |(origin, direction)| {
+            let direction = Vec3::from_array(direction).try_normalize()?;
+            Some(Ray::new(Vec3::from_array(origin), direction))
+        })
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn the_bvh_finds_the_same_closest_hit_as_brute_force(
+        data in random_mesh(),
+        rays in prop::collection::vec(random_ray(), 32),
+    ) {
+        let mesh = build(&data);
+        for ray in &rays {
+            let fast = mesh.intersect(ray, Interval::POSITIVE).map(|(_, hit)| hit.t);
+            let slow = mesh.intersect_brute_force(ray, Interval::POSITIVE).map(|(_, hit)| hit.t);
+            match (fast, slow) {
+                (Some(a), Some(b)) => prop_assert!((a - b).abs() <= 1e-12 * b.max(1.0), "{a} vs {b}"),
+                (a, b) => prop_assert_eq!(a, b),
+            }
+            prop_assert_eq!(
+                mesh.occludes(ray, Interval::new(0.0, 2.0)),
+                slow.is_some_and(|t| t < 2.0)
+            );
+        }
+    }
+}
+
+/// Rays from far outside aimed exactly at the corners and edge midpoints of a closed mesh
+/// all hit it: none slips through a crack between triangles.
+#[test]
+fn rays_through_shared_vertices_and_edges_of_a_closed_mesh_never_slip_through() {
+    let data = icosphere(3);
+    let mesh = build(&data);
+    let mut targets: Vec<Vec3> = Vec::new();
+    for corners in &data.position_indices {
+        let p = corners.map(|i| Vec3::from_array(data.positions[i as usize].map(f64::from)));
+        targets.extend(p);
+        targets.extend([
+            (p[0] + p[1]) / 2.0,
+            (p[1] + p[2]) / 2.0,
+            (p[2] + p[0]) / 2.0,
+        ]);
+    }
+    for (k, target) in targets.iter().enumerate() {
+        // From outside, roughly along the outward direction of the target but tilted a
+        // little differently each time, through the target point, towards the far side.
+        let tilt = Vec3::new(0.1 * (k % 7) as f64 - 0.3, 0.1 * (k % 5) as f64 - 0.2, 0.05);
+        let origin = *target * 10.0 + tilt;
+        let ray = Ray::new(origin, (*target - origin).normalize());
+        assert!(
+            mesh.intersect(&ray, Interval::POSITIVE).is_some(),
+            "the ray through {target:?} slipped through"
+        );
+    }
+}
+
+#[test]
+fn the_sheared_ray_is_usable_for_axis_aligned_directions() {
+    for direction in [Vec3::X, -Vec3::X, Vec3::Y, -Vec3::Y, Vec3::Z, -Vec3::Z] {
+        let _ = ShearedRay::new(&Ray::new(Vec3::ZERO, direction));
+        let mesh = build(&icosphere(1));
+        let ray = Ray::new(-3.0 * direction, direction);
+        assert!(mesh.intersect(&ray, Interval::POSITIVE).is_some());
+    }
+}
