@@ -30,10 +30,25 @@ fn main() -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(error) => {
-            eprintln!("error: {error:#}");
+            eprintln!("error: {}", error_chain(&error));
             ExitCode::from(2)
         }
     }
+}
+
+/// The error and its causes, `message: cause: …`, as `{:#}` prints them, but without a cause
+/// that the message before it already ends with: several library errors quote their source
+/// in their own message (`scene.toml: cannot read the scene file: No such file…`), and
+/// `{:#}` would print it twice.
+fn error_chain(error: &anyhow::Error) -> String {
+    let mut text = error.to_string();
+    for cause in error.chain().skip(1) {
+        let cause = cause.to_string();
+        if !text.ends_with(&cause) {
+            text = format!("{text}: {cause}");
+        }
+    }
+    text
 }
 
 fn run_render(args: &RenderArgs) -> Result<()> {
