@@ -445,7 +445,7 @@ impl Reader<'_> {
                     &key_path,
                     SceneErrorKind::WrongType {
                         expected: "a table of material coefficients",
-                        found: value.get_ref().type_str().into(),
+                        found: describe(value.get_ref()),
                     },
                 ));
             };
