@@ -120,16 +120,9 @@ fn assert_scene_error(scene: &str, location_and_key: &str, message: &str) {
 
 #[test]
 fn fails_with_a_toml_syntax_error() {
-    // Line 1, "[render" has 7 characters: the missing "]" is expected at column 8.
-    let workspace = Workspace::new("[render\nwidth = 4\n");
-    workspace
-        .phong(&["render", "scene.toml", "-o", "out/image.png"])
-        .assert()
-        .code(2)
-        .stderr(predicate::str::starts_with(
-            "error: scene.toml:1:8: invalid TOML: ",
-        ));
-    assert!(workspace.outputs().is_empty());
+    // Line 1, "[render" has 7 characters: the missing "]" is expected at column 8. A syntax
+    // error names no key.
+    assert_scene_error("[render\nwidth = 4\n", "scene.toml:1:8", "invalid TOML: ");
 }
 
 #[test]
@@ -176,6 +169,12 @@ fn fails_with_a_value_of_the_wrong_type() {
         &format!("[render]\nwidth = \"800\"\n{CAMERA}"),
         "scene.toml:2:9: render.width",
         "expected an integer, found the string \"800\"",
+    );
+    // Line 5, `m = 1` under [materials]: the value at column 5.
+    assert_scene_error(
+        &format!("{CAMERA}[materials]\nm = 1\n"),
+        "scene.toml:5:5: materials.m",
+        "expected a table of material coefficients, found the integer 1",
     );
 }
 
@@ -393,6 +392,14 @@ fn fails_with_a_scene_file_that_does_not_exist() {
 fn fails_with_a_scene_file_that_cannot_be_read() {
     // A folder is no file.
     let workspace = Workspace::new(CAMERA);
+    workspace
+        .phong(&["render", "out", "-o", "out/image.png"])
+        .assert()
+        .code(2)
+        .stderr(predicate::str::starts_with(
+            "error: out: cannot read the scene file: ",
+        ));
+    assert!(workspace.outputs().is_empty());
     workspace
         .phong(&["check", "out"])
         .assert()
