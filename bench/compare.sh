@@ -74,7 +74,7 @@ mkdir -p "$pov_cache" "$results_dir"
 scratch=$(mktemp -d)
 trap 'rm -rf "$scratch"' EXIT
 times_file=$results_dir/times.tsv
-printf 'scene\trenderer\trun\tseconds\n' >"$times_file"
+printf 'scene\trenderer\trun\twall_s\tcpu_s\n' >"$times_file"
 
 # --- Tools -------------------------------------------------------------------------------
 if ! command -v povray >/dev/null; then
@@ -97,10 +97,12 @@ phong=$target_dir/release/phong
 
 # --- Helpers -----------------------------------------------------------------------------
 
-# Seconds taken by one run of the command "$@", whole process, on stdout. Its own output goes
-# to $scratch/log; a failing run stops the script, since the untimed probe run succeeded.
+# The seconds one run of the command "$@" takes, whole process, on stdout as "WALL CPU" (CPU =
+# user + system, which the machine's other load inflates less than the wall-clock time). Its
+# own output goes to $scratch/log; a failing run stops the script, as the untimed probe run of
+# the same command succeeded.
 time_once() {
-    local seconds
+    local wall cpu
     if [[ $timer == hyperfine ]]; then
         local quoted="" word
         for word in "$@"; do
@@ -111,23 +113,38 @@ time_once() {
             echo "error: this run failed under hyperfine: $*" >&2
             exit 1
         }
-        seconds=$(grep -o '"median": *[0-9.eE+-]*' "$scratch/run.json" | grep -o '[0-9.eE+-]*$')
-        seconds=$(awk -v s="$seconds" 'BEGIN { printf "%.6f", s }')
+        json_number() { grep -o "\"$1\": *[0-9.eE+-]*" "$scratch/run.json" | grep -o '[0-9.eE+-]*$'; }
+        wall=$(awk -v s="$(json_number median)" 'BEGIN { printf "%.6f", s }')
+        cpu=$(awk -v u="$(json_number user)" -v s="$(json_number system)" \
+            'BEGIN { printf "%.6f", u + s }')
     else
-        local start=$EPOCHREALTIME end
+        # `times` prints the children's user and system time (as 1m2.345s) on its second
+        # line. It must run in this shell, not in a pipe or $(...): a forked shell has no
+        # children's time yet.
+        children_cpu() {
+            awk 'NR == 2 {
+                for (i = 1; i <= 2; i++) { split($i, t, /[ms]/); sum += 60 * t[1] + t[2] }
+                printf "%.6f", sum }' "$1"
+        }
+        local start end
+        times >"$scratch/times.before"
+        start=$EPOCHREALTIME
         "$@" >>"$scratch/log" 2>&1 || {
             echo "error: this run failed: $*" >&2
             exit 1
         }
         end=$EPOCHREALTIME
-        seconds=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.6f", b - a }')
+        times >"$scratch/times.after"
+        wall=$(awk -v a="$start" -v b="$end" 'BEGIN { printf "%.6f", b - a }')
+        cpu=$(awk -v a="$(children_cpu "$scratch/times.before")" \
+            -v b="$(children_cpu "$scratch/times.after")" 'BEGIN { printf "%.6f", b - a }')
     fi
-    echo "$seconds"
+    echo "$wall $cpu"
 }
 
-# "median min max" of the numbers on stdin, one a line.
+# "median min max" of column $1 of the lines on stdin.
 summarise() {
-    sort -g | awk '{ v[NR] = $1 }
+    awk -v c="$1" '{ print $c }' | sort -g | awk '{ v[NR] = $1 }
         END {
             m = (NR % 2) ? v[(NR + 1) / 2] : (v[NR / 2] + v[NR / 2 + 1]) / 2
             printf "%.3f %.3f %.3f\n", m, v[1], v[NR]
@@ -194,28 +211,32 @@ for scene in "${scenes[@]}"; do
         if [[ $phong_ok == yes ]]; then
             t=$(time_once "${phong_cmd[@]}")
             echo "$t" >>"$scratch/phong.times"
-            printf '%s\tphong\t%d\t%s\n' "$scene" "$run" "$t" >>"$times_file"
+            printf '%s\tphong\t%d\t%s\t%s\n' "$scene" "$run" $t >>"$times_file"
         fi
         if [[ $pov_ok == yes ]]; then
             t=$(time_once "${pov_cmd[@]}")
             echo "$t" >>"$scratch/pov.times"
-            printf '%s\tpovray\t%d\t%s\n' "$scene" "$run" "$t" >>"$times_file"
+            printf '%s\tpovray\t%d\t%s\t%s\n' "$scene" "$run" $t >>"$times_file"
         fi
         line="  round $run/$runs:"
-        [[ $phong_ok == yes ]] && line+=" phong $(tail -n1 "$scratch/phong.times") s"
-        [[ $pov_ok == yes ]] && line+=" POV-Ray $(tail -n1 "$scratch/pov.times") s"
+        [[ $phong_ok == yes ]] &&
+            line+=" phong $(awk 'END { print $1 " s (CPU " $2 " s)" }' "$scratch/phong.times")"
+        [[ $pov_ok == yes ]] &&
+            line+=" POV-Ray $(awk 'END { print $1 " s (CPU " $2 " s)" }' "$scratch/pov.times")"
         echo "$line"
     done
 
-    phong_med=- phong_range=- pov_med=- pov_range=- ratio=-
+    phong_med=- phong_range=- pov_med=- pov_range=- ratio=- phong_cpu=- pov_cpu=-
     if [[ $phong_ok == yes ]]; then
-        read -r phong_med lo hi < <(summarise <"$scratch/phong.times")
+        read -r phong_med lo hi < <(summarise 1 <"$scratch/phong.times")
+        read -r phong_cpu _ _ < <(summarise 2 <"$scratch/phong.times")
         phong_range="$lo .. $hi"
     else
         phong_med="phong: not supported yet"
     fi
     if [[ $pov_ok == yes ]]; then
-        read -r pov_med lo hi < <(summarise <"$scratch/pov.times")
+        read -r pov_med lo hi < <(summarise 1 <"$scratch/pov.times")
+        read -r pov_cpu _ _ < <(summarise 2 <"$scratch/pov.times")
         pov_range="$lo .. $hi"
     else
         pov_med="POV-Ray: not run"
@@ -223,15 +244,16 @@ for scene in "${scenes[@]}"; do
     if [[ $phong_ok == yes && $pov_ok == yes ]]; then
         ratio=$(awk -v p="$phong_med" -v q="$pov_med" 'BEGIN { printf "%.2fx", q / p }')
     fi
-    rows+=("$scene|$phong_med|$pov_med|$ratio|$phong_range|$pov_range")
+    rows+=("$scene|$phong_med|$pov_med|$ratio|$phong_range|$pov_range|$phong_cpu|$pov_cpu")
 done
 
 # --- The table ---------------------------------------------------------------------------
 echo "== load after: $(cut -d' ' -f1-3 /proc/loadavg); raw times in $times_file"
 echo
+# Medians of the wall-clock times rule the ratio; the CPU columns are medians of user + system.
 # Plain ASCII, so that awk's byte-counted widths line up on any machine.
 {
-    echo "scene|phong median (s)|POV-Ray median (s)|ratio POV-Ray/phong|phong min .. max (s)|POV-Ray min .. max (s)"
+    echo "scene|phong median (s)|POV-Ray median (s)|ratio POV-Ray/phong|phong min .. max (s)|POV-Ray min .. max (s)|phong CPU (s)|POV-Ray CPU (s)"
     printf '%s\n' "${rows[@]}"
 } | awk -F'|' '{
     for (i = 1; i <= NF; i++) { cell[NR, i] = $i; if (length($i) > w[i]) w[i] = length($i) }
