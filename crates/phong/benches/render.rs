@@ -12,7 +12,7 @@
 use std::path::Path;
 use std::time::Duration;
 
-use criterion::{Criterion, Throughput, criterion_main};
+use criterion::{Criterion, SamplingMode, Throughput, criterion_main};
 use phong::Scene;
 use phong::io::parse_scene;
 use phong::render::{RenderControl, render};
@@ -57,9 +57,12 @@ fn benches(c: &mut Criterion) {
     let quarter = resized(full_hd.clone(), 480, 270);
 
     // The whole render, as `phong render` runs it between parsing and writing.
+    // Flat sampling: one render per sample, ten in all. Criterion's default (linear) sampling
+    // would run 1 + 2 + … + 10 = 55 renders of the 1080p image, over half a minute on 2 cores.
     let mut group = c.benchmark_group("render");
     group.sample_size(10);
-    group.measurement_time(Duration::from_secs(20));
+    group.sampling_mode(SamplingMode::Flat);
+    group.measurement_time(Duration::from_secs(10));
     group.throughput(Throughput::Elements(pixels(&full_hd)));
     group.bench_function("spheres_1080p", |b| {
         b.iter(|| pool.install(|| render(&full_hd, RenderControl::default())))
