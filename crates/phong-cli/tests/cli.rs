@@ -358,12 +358,13 @@ fn fails_with_sizes_over_the_limits() {
 }
 
 #[test]
-fn fails_with_a_mesh_object_which_is_not_supported_yet() {
-    // Line 5, `type = "mesh"`: the value at column 8.
+fn fails_with_a_mesh_file_in_a_format_phong_does_not_read() {
+    // Line 6, `file = "bunny.stl"`: the value at column 8; the mesh error names the path
+    // joined to the scene's folder.
     assert_scene_error(
-        &format!("{CAMERA}[[objects]]\ntype = \"mesh\"\nfile = \"bunny.obj\"\n"),
-        "scene.toml:5:8: objects[0].type",
-        "mesh objects are not supported yet",
+        &format!("{CAMERA}[[objects]]\ntype = \"mesh\"\nfile = \"bunny.stl\"\n"),
+        "scene.toml:6:8: objects[0].file",
+        "bunny.stl: unknown mesh format \"stl\"; use .obj, .ply, .gltf or .glb",
     );
 }
 

@@ -302,6 +302,12 @@ impl Scene {
         Ok(())
     }
 
+    /// The material of an object as the scene assigns it (a mesh's triangles may carry
+    /// their own materials from the mesh file; see [`crate::render::surface_point`]).
+    pub fn material_of(&self, object: usize) -> &Material {
+        &self.materials[self.objects[object].material].material
+    }
+
     /// The closest object `ray` meets with `t` strictly inside `interval`.
     pub fn closest_hit(&self, ray: &Ray, interval: Interval) -> Option<Intersection> {
         let mut closest: Option<Intersection> = None;

@@ -203,29 +203,21 @@ fn random_scene(mirrors: bool) -> impl Strategy<Value = Scene> {
         prop::collection::vec(random_material(mirrors), 1..=3),
         prop::collection::vec((random_shape(), any::<prop::sample::Index>()), 1..=4),
     )
-        .prop_map(
-            |(settings, camera, ambient, lights, materials, shapes)| Scene {
-                settings,
-                camera,
-                ambient,
-                lights,
-                objects: shapes
-                    .into_iter()
-                    .map(|(shape, index)| Object {
-                        shape,
-                        material: index.index(materials.len()),
-                    })
-                    .collect(),
-                materials: materials
-                    .into_iter()
-                    .enumerate()
-                    .map(|(i, material)| NamedMaterial {
-                        name: format!("m{i}"),
-                        material,
-                    })
-                    .collect(),
-            },
-        )
+        .prop_map(|(settings, camera, ambient, lights, materials, shapes)| {
+            let objects = shapes
+                .into_iter()
+                .map(|(shape, index)| Object {
+                    shape,
+                    material: index.index(materials.len()),
+                })
+                .collect();
+            let materials = materials
+                .into_iter()
+                .enumerate()
+                .map(|(i, material)| NamedMaterial::new(format!("m{i}"), material))
+                .collect();
+            Scene::new(settings, camera, ambient, lights, materials, objects)
+        })
 }
 
 fn render_scene(scene: &Scene) -> Framebuffer {
@@ -275,10 +267,8 @@ proptest! {
         scene in random_scene(false)
     ) {
         // One ray per pixel, through its centre, so the surface it sees is known.
-        let scene = Scene {
-            settings: RenderSettings { samples: 1, ..scene.settings.clone() },
-            ..scene
-        };
+        let mut scene = scene;
+        scene.settings.samples = 1;
         let image = render_scene(&scene);
         let settings = &scene.settings;
         for y in 0..settings.height {
@@ -341,22 +331,22 @@ proptest! {
             (Light::Point(light), (1.0 / denominator).min(1.0))
         };
         let projection = Projection::Perspective { fov_y_degrees: 45.0 };
-        let mut scene = Scene {
-            settings: RenderSettings {
+        let mut scene = Scene::new(
+            RenderSettings {
                 width: 1,
                 height: 1,
                 viewer: if infinite { Viewer::Infinite } else { Viewer::Local },
                 ..RenderSettings::default()
             },
-            camera: Camera::look_at(eye, Vec3::ZERO, Vec3::Y, projection).unwrap(),
+            Camera::look_at(eye, Vec3::ZERO, Vec3::Y, projection).unwrap(),
             ambient,
-            lights: vec![light],
-            materials: vec![NamedMaterial { name: "m".into(), material: material.clone() }],
-            objects: vec![Object {
+            vec![light],
+            vec![NamedMaterial::new("m", material.clone())],
+            vec![Object {
                 shape: Shape::Plane(Plane { point: Vec3::ZERO, normal }),
                 material: 0,
             }],
-        };
+        );
         let expected = material.ke + material.ka * ambient
             + f * intensity * (material.kd + material.ks);
         for model in [SpecularModel::Phong, SpecularModel::BlinnPhong] {
