@@ -142,8 +142,8 @@ pub fn write_atomically(
     written
 }
 
-/// The temporary files of this process that are being written, so that an interrupted
-/// program can remove them ([`remove_temporary_files`]).
+/// Makes the names of this process's temporary files unique (with `create_new`, two
+/// processes writing beside the same target never share one either).
 static TEMPORARY_COUNTER: AtomicU64 = AtomicU64::new(0);
 
 /// The name of a temporary file beside `path`: `.NAME.phong-N.tmp`.
