@@ -7,6 +7,8 @@ mod report;
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
+use std::sync::Arc;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -72,20 +74,29 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         .build()
         .context("cannot start the render threads")?;
 
+    // Ctrl-C stops the render between rows; nothing is written, and no temporary file
+    // exists yet. (An interrupt during the atomic save lets the save finish.)
+    let cancel = Arc::new(AtomicBool::new(false));
+    let on_interrupt = cancel.clone();
+    // If a handler cannot be installed (another one exists), Ctrl-C keeps its default
+    // meaning: the process ends before any file is renamed into place.
+    let _ = ctrlc::set_handler(move || on_interrupt.store(true, Ordering::Relaxed));
+
     let show_progress = !args.quiet && std::io::stderr().is_terminal();
     let progress = report::Progress::new(show_progress, scene.settings.height);
     let on_row = |rows: u32| progress.rows_done(rows);
     let started = Instant::now();
-    let (image, stats) = pool.install(|| {
+    let rendered = pool.install(|| {
         render(
             &scene,
             RenderControl {
                 progress: Some(&on_row),
-                cancel: None,
+                cancel: Some(&cancel),
             },
         )
-    })?;
+    });
     progress.finish();
+    let (image, stats) = rendered.context("interrupted; no image was written")?;
     output::save(&image, &output)?;
     let seconds = started.elapsed().as_secs_f64();
     if !args.quiet {

@@ -809,3 +809,44 @@ fn without_a_terminal_there_is_no_progress_bar_only_the_summary() {
         "{stderr:?}"
     );
 }
+
+// ---------------------------------------------------------------------------------------
+// Interruption
+// ---------------------------------------------------------------------------------------
+
+#[test]
+fn an_interrupted_render_leaves_neither_the_image_nor_a_temporary_file() {
+    // A render that takes minutes: 1024×1024 pixels at 512 samples.
+    let workspace = Workspace::new(&format!(
+        "[render]\nwidth = 1024\nheight = 1024\nsamples = 512\n{CAMERA}\
+         [[lights]]\ntype = \"point\"\nposition = [0.0, 0.0, 5.0]\n\
+         [[objects]]\ntype = \"sphere\"\ncenter = [0.0, 0.0, 0.0]\nradius = 1.0\n"
+    ));
+    fs::write(workspace.path("out/image.png"), b"the old image").unwrap();
+    let child = std::process::Command::new(env!("CARGO_BIN_EXE_phong"))
+        .current_dir(workspace.folder.path())
+        .args(["render", "scene.toml", "-o", "out/image.png"])
+        .stderr(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Long enough for the program to have installed its handler and started rendering.
+    std::thread::sleep(Duration::from_millis(1500));
+    let killed = std::process::Command::new("kill")
+        .args(["-INT", &child.id().to_string()])
+        .status()
+        .unwrap();
+    assert!(killed.success());
+    let output = child.wait_with_output().unwrap();
+    assert_eq!(output.status.code(), Some(2));
+    let stderr = String::from_utf8_lossy(&output.stderr);
+    assert!(
+        stderr.contains("interrupted; no image was written"),
+        "{stderr}"
+    );
+    // The old file is untouched and nothing else was left beside it.
+    assert_eq!(
+        fs::read(workspace.path("out/image.png")).unwrap(),
+        b"the old image"
+    );
+    assert_eq!(workspace.outputs(), vec!["image.png".to_owned()]);
+}
