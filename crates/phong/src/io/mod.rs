@@ -1,6 +1,7 @@
 //! Reading scenes from files. Parsers work on `&str` (for tests, the web and Python);
 //! the `load_*` wrappers open files.
 
+pub mod file_access;
 pub mod location;
 pub mod mesh_error;
 pub mod mesh_file;
