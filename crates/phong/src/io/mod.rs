@@ -3,8 +3,10 @@
 
 pub mod location;
 pub mod mesh_error;
+pub mod ply;
 pub mod scene_file;
 
 pub use location::Location;
 pub use mesh_error::{MeshError, MeshPlace};
+pub use ply::{load_ply, parse_ply};
 pub use scene_file::{SceneError, SceneErrorKind, load_scene, parse_scene};
