@@ -1,11 +1,13 @@
 //! Reading scenes from files. Parsers work on `&str` (for tests, the web and Python);
 //! the `load_*` wrappers open files.
 
+pub mod gltf;
 pub mod location;
 pub mod mesh_error;
 pub mod ply;
 pub mod scene_file;
 
+pub use self::gltf::{load_gltf, parse_gltf};
 pub use location::Location;
 pub use mesh_error::{MeshError, MeshPlace};
 pub use ply::{load_ply, parse_ply};
