@@ -1169,27 +1169,39 @@ fn read_faces<B: Body>(
 
     // Binary faces with nothing but the index list: read them straight from the bytes, up
     // to the first face the fast path cannot take (cut off, an index out of range, fewer
-    // than three corners); the general reader goes on from there and says why.
-    let mut first = 0;
-    if let (Some((bytes, offset, big)), [_]) = (body.binary(), &element.properties[..]) {
-        let PropertyType::List { count, item } = element.properties[list_index].ty else {
-            unreachable!("the index property is a list");
-        };
-        let (done, next_offset) = read_listed_faces(
-            element.count,
-            count,
-            item,
-            vertex_count,
-            bytes,
-            offset,
-            big,
-            mesh,
-        );
-        first = done;
-        body.seek(next_offset);
-    }
-
-    for index in first..element.count {
+    // than three corners). The general reader then takes that one face (skips it, or says
+    // what is wrong), and the fast path goes on after it.
+    let fast_layout = match (body.binary().is_some(), &element.properties[..]) {
+        (
+            true,
+            [
+                Property {
+                    ty: PropertyType::List { count, item },
+                    ..
+                },
+            ],
+        ) => Some((*count, *item)),
+        _ => None,
+    };
+    let mut index = 0;
+    while index < element.count {
+        if let (Some((count, item)), Some((bytes, offset, big))) = (fast_layout, body.binary()) {
+            let (done, next_offset) = read_listed_faces(
+                element.count - index,
+                count,
+                item,
+                vertex_count,
+                bytes,
+                offset,
+                big,
+                mesh,
+            );
+            index += done;
+            body.seek(next_offset);
+            if index == element.count {
+                break;
+            }
+        }
         if !body.begin_record() {
             return Err(missing_record(body, element, index, path));
         }
@@ -1239,13 +1251,14 @@ fn read_faces<B: Body>(
         }
         if corners.len() < 3 {
             short_faces += 1;
-            continue;
+        } else {
+            // The fan (v0, vk, vk+1) of SPEC §3.
+            for k in 1..corners.len() - 1 {
+                mesh.position_indices
+                    .push([corners[0], corners[k], corners[k + 1]]);
+            }
         }
-        // The fan (v0, vk, vk+1) of SPEC §3.
-        for k in 1..corners.len() - 1 {
-            mesh.position_indices
-                .push([corners[0], corners[k], corners[k + 1]]);
-        }
+        index += 1;
     }
     Ok(short_faces)
 }
@@ -1747,6 +1760,30 @@ end_header
             );
             assert_eq!(mesh.position_indices, vec![[2, 1, 0]]);
         }
+    }
+
+    #[test]
+    fn a_binary_face_with_two_corners_is_skipped_and_the_faces_after_it_are_read() {
+        let header = binary_header("binary_little_endian").replace("face 1", "face 3");
+        let mut w = Writer::new(&header, false);
+        for [x, y, z] in [
+            [0.0, 0.0, 0.0],
+            [1.0, 0.0, 0.0],
+            [1.0, 1.0, 0.0],
+            [0.0, 1.0, 0.0],
+        ] {
+            w.f32(x).f32(y).f32(z);
+        }
+        w.u8(3).i32(0).i32(1).i32(2);
+        w.u8(2).i32(0).i32(1);
+        w.u8(4).i32(3).i32(0).i32(1).i32(2);
+        let mesh = w.parse().unwrap();
+        // The quad 3 0 1 2 fans into (3,0,1), (3,1,2).
+        assert_eq!(mesh.position_indices, vec![[0, 1, 2], [3, 0, 1], [3, 1, 2]]);
+        assert_eq!(
+            mesh.warnings,
+            vec!["skipped 1 face(s) with fewer than 3 vertices"]
+        );
     }
 
     #[test]
