@@ -1,5 +1,5 @@
-//! Reading scenes from files. Parsers work on `&str` (for tests, the web and Python);
-//! the `load_*` wrappers open files.
+//! Reading scenes and meshes from files. Parsers work on `&str` or bytes (for tests, the web
+//! and Python); the `load_*` wrappers open files.
 
 pub mod gltf;
 pub mod location;
