@@ -52,7 +52,11 @@ pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
         path: path.to_path_buf(),
         source,
     })?;
-    let text = String::from_utf8_lossy(&bytes);
+    // Checking is much faster than the lossy conversion, and nearly every file passes.
+    let text = match String::from_utf8(bytes) {
+        Ok(text) => text,
+        Err(error) => String::from_utf8_lossy(error.as_bytes()).into_owned(),
+    };
     parse_obj(&text, path, &|file: &Path| std::fs::read(file))
 }
 
