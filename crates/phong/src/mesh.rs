@@ -34,8 +34,8 @@ pub struct MeshData {
     /// Per triangle, indices into `colors` (colours follow the positions in PLY files, so
     /// this is usually `position_indices`). Empty when there are no colours.
     pub color_indices: Vec<[u32; 3]>,
-    /// Per triangle, an index into `materials` ([`NO_INDEX`]: the file gave none). Empty when
-    /// the file has no materials.
+    /// Per triangle, an index into `materials` ([`NO_INDEX`]: the file gave none, or named
+    /// one it does not define). Empty when no face names a material (OBJ: no `usemtl`).
     pub material_indices: Vec<u32>,
     /// The file's materials, in the order the file defines them.
     pub materials: Vec<MeshMaterial>,
