@@ -15,8 +15,13 @@ pub fn load_mesh(path: &Path) -> Result<MeshData, MeshError> {
         .and_then(|e| e.to_str())
         .unwrap_or("")
         .to_ascii_lowercase();
-    Err(MeshError::UnknownFormat {
-        path: path.to_owned(),
-        extension,
-    })
+    match extension.as_str() {
+        "obj" => super::obj::load_obj(path),
+        "ply" => super::ply::load_ply(path),
+        "gltf" | "glb" => super::gltf::load_gltf(path),
+        _ => Err(MeshError::UnknownFormat {
+            path: path.to_owned(),
+            extension,
+        }),
+    }
 }

@@ -6,11 +6,15 @@ pub mod gltf;
 pub mod location;
 pub mod mesh_error;
 pub mod mesh_file;
+pub mod mtl;
+pub mod obj;
 pub mod ply;
 pub mod scene_file;
 
 pub use self::gltf::{load_gltf, parse_gltf};
 pub use location::Location;
 pub use mesh_error::{MeshError, MeshPlace};
+pub use mtl::{MtlLibrary, load_mtl, parse_mtl};
+pub use obj::{load_obj, parse_obj};
 pub use ply::{load_ply, parse_ply};
 pub use scene_file::{SceneError, SceneErrorKind, load_scene, parse_scene};
