@@ -24,6 +24,12 @@ pub enum Command {
     Render(RenderArgs),
     /// Validate a scene file and summarise it, without rendering.
     Check(CheckArgs),
+    /// Show the whole computation of one pixel, in the lecture's symbols, with its numbers.
+    Explain(ExplainArgs),
+    /// Plot the specular lobe against the angle φ, or the terms along one image row.
+    Plot(PlotArgs),
+    /// Render every combination of swept scene keys into one labelled contact sheet.
+    Sweep(SweepArgs),
 }
 
 /// Flags of `phong render`.
@@ -58,6 +64,90 @@ pub struct RenderArgs {
     /// Print nothing but errors: no progress bar, no summary.
     #[arg(short, long)]
     pub quiet: bool,
+    /// Also write per-term images beside OUT (out.ambient.png, …): any of ambient, diffuse,
+    /// specular, mirror, emission, normal, depth, shadow, lights, gates, comma-separated.
+    #[arg(long, value_name = "LIST", value_delimiter = ',')]
+    pub aov: Vec<String>,
+}
+
+/// Flags of `phong explain`.
+#[derive(Debug, clap::Args)]
+pub struct ExplainArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The pixel, `X,Y` (x rightwards, y downwards from the top-left pixel).
+    #[arg(long, value_name = "X,Y")]
+    pub pixel: String,
+    /// Print the explanation as JSON (schema: docs/explain-json.md).
+    #[arg(long)]
+    pub json: bool,
+}
+
+/// Flags of `phong plot`.
+#[derive(Debug, clap::Args)]
+pub struct PlotArgs {
+    /// What to plot.
+    #[command(subcommand)]
+    pub plot: PlotCommand,
+}
+
+/// The plots.
+#[derive(Debug, Subcommand)]
+pub enum PlotCommand {
+    /// The specular factor against φ, the angle between V and R: polar and cartesian.
+    Lobe(LobeArgs),
+    /// The ambient, diffuse and specular terms along one image row of a scene.
+    Row(RowArgs),
+}
+
+/// Flags of `phong plot lobe`.
+#[derive(Debug, clap::Args)]
+pub struct LobeArgs {
+    /// The exponents to draw, comma-separated.
+    #[arg(
+        long,
+        value_name = "LIST",
+        value_delimiter = ',',
+        default_value = "1,10,50,200"
+    )]
+    pub ns: Vec<f64>,
+    /// Specular model.
+    #[arg(long, value_enum, default_value = "phong")]
+    pub model: ModelArg,
+    /// Output: .png or .svg.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+/// Flags of `phong plot row`.
+#[derive(Debug, clap::Args)]
+pub struct RowArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// The image row, from 0 at the top.
+    #[arg(long, value_name = "Y")]
+    pub y: u32,
+    /// Output: .png or .svg.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
+}
+
+/// Flags of `phong sweep`.
+#[derive(Debug, clap::Args)]
+pub struct SweepArgs {
+    /// The scene file.
+    pub scene: PathBuf,
+    /// A key and its values, `KEY=V1,V2,…` (e.g. materials.red.ns=1,10,100); repeat the flag
+    /// to sweep several keys: every combination is rendered. Vectors are written [x, y, z].
+    #[arg(long = "set", value_name = "KEY=V1,V2", required = true)]
+    pub sets: Vec<String>,
+    /// Width of each image in the sheet, in pixels [default: the scene's width]; the height
+    /// keeps the scene's aspect ratio.
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    pub width: Option<u32>,
+    /// The contact sheet: .png.
+    #[arg(short, long, value_name = "OUT")]
+    pub output: PathBuf,
 }
 
 /// Flags of `phong check`.

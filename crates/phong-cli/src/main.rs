@@ -2,7 +2,9 @@
 //! render, write the image, report.
 
 mod args;
+mod plot;
 mod report;
+mod sweep;
 
 use std::io::IsTerminal;
 use std::path::{Path, PathBuf};
@@ -12,7 +14,8 @@ use std::time::Instant;
 use anyhow::{Context, Result};
 use clap::Parser;
 
-use args::{CheckArgs, Cli, Command, ModelArg, RenderArgs, ViewerArg};
+use args::{CheckArgs, Cli, Command, ExplainArgs, ModelArg, PlotCommand, RenderArgs, ViewerArg};
+use phong::aov::{Aov, render_aovs};
 use phong::io::scene_file::{load_scene, parse_scene};
 use phong::render::{RenderControl, render};
 use phong::scene::{Limits, RenderOverrides, Scene};
@@ -26,6 +29,12 @@ fn main() -> ExitCode {
     let result = match cli.command {
         Command::Render(args) => run_render(&args),
         Command::Check(args) => run_check(&args),
+        Command::Explain(args) => run_explain(&args),
+        Command::Plot(args) => match &args.plot {
+            PlotCommand::Lobe(lobe) => plot::run_lobe(lobe),
+            PlotCommand::Row(row) => plot::run_row(row),
+        },
+        Command::Sweep(args) => sweep::run_sweep(&args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -50,6 +59,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         .clone()
         .unwrap_or_else(|| default_output(args.scene.as_deref()));
     output::check_output_path(&output)?;
+    let aovs = parse_aovs(&args.aov)?;
 
     let threads = args.threads.map_or(0, |n| n as usize);
     let pool = rayon::ThreadPoolBuilder::new()
@@ -61,6 +71,9 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     let progress = report::Progress::new(show_progress, scene.settings.height);
     let on_row = |rows: u32| progress.rows_done(rows);
     let started = Instant::now();
+    if !aovs.is_empty() {
+        return write_with_aovs(&scene, &aovs, &output, args.quiet, started);
+    }
     let (image, stats) = pool.install(|| {
         render(
             &scene,
@@ -79,6 +92,93 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     Ok(())
 }
 
+/// The AOV kinds named by `--aov`, in order, without repeats.
+fn parse_aovs(names: &[String]) -> Result<Vec<Aov>> {
+    let mut aovs = Vec::new();
+    for name in names {
+        let aov = Aov::from_name(name.trim()).with_context(|| {
+            let known: Vec<_> = Aov::ALL.iter().map(|aov| aov.name()).collect();
+            format!(
+                "--aov: unknown term \"{name}\"; expected some of {}",
+                known.join(", ")
+            )
+        })?;
+        if !aovs.contains(&aov) {
+            aovs.push(aov);
+        }
+    }
+    Ok(aovs)
+}
+
+/// `out.png` with `ambient` → `out.ambient.png` (the same folder and extension).
+fn aov_path(output: &Path, suffix: &str) -> PathBuf {
+    let stem = output
+        .file_stem()
+        .map(|stem| stem.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let name = match output.extension() {
+        Some(extension) => format!("{stem}.{suffix}.{}", extension.to_string_lossy()),
+        None => format!("{stem}.{suffix}"),
+    };
+    output.with_file_name(name)
+}
+
+/// Renders the image and its per-term images; in float formats the terms add up exactly to
+/// the image (see `phong::aov`).
+fn write_with_aovs(
+    scene: &Scene,
+    aovs: &[Aov],
+    output: &Path,
+    quiet: bool,
+    started: Instant,
+) -> Result<()> {
+    let buffers = render_aovs(scene);
+    output::save(&buffers.beauty(), output)?;
+    let mut written = vec![output.display().to_string()];
+    for &aov in aovs {
+        for (suffix, image) in buffers.images(aov) {
+            let path = aov_path(output, &suffix);
+            output::save(&image, &path)?;
+            written.push(path.display().to_string());
+        }
+    }
+    if !quiet {
+        eprintln!(
+            "wrote {} in {:.3} s",
+            written.join(", "),
+            started.elapsed().as_secs_f64()
+        );
+    }
+    Ok(())
+}
+
+fn run_explain(args: &ExplainArgs) -> Result<()> {
+    let scene = load_scene(&args.scene)?;
+    let (x, y) = parse_pixel(&args.pixel)?;
+    let settings = &scene.settings;
+    let explanation = phong::explain::explain_pixel(&scene, x, y).with_context(|| {
+        format!(
+            "--pixel {x},{y} is outside the {}×{} image (x in 0..{}, y in 0..{})",
+            settings.width, settings.height, settings.width, settings.height
+        )
+    })?;
+    if args.json {
+        println!("{}", explanation.to_json());
+    } else {
+        print!("{}", explanation.to_text());
+    }
+    Ok(())
+}
+
+/// `X,Y` as two pixel coordinates.
+fn parse_pixel(text: &str) -> Result<(u32, u32)> {
+    let parsed = text
+        .split_once(',')
+        .and_then(|(x, y)| Some((x.trim().parse().ok()?, y.trim().parse().ok()?)));
+    parsed
+        .with_context(|| format!("--pixel: \"{text}\" is not X,Y (two whole numbers, e.g. 12,40)"))
+}
+
 fn run_check(args: &CheckArgs) -> Result<()> {
     let scene: Scene = load_scene(&args.scene)?;
     print_warnings(&scene);
@@ -86,9 +186,9 @@ fn run_check(args: &CheckArgs) -> Result<()> {
     Ok(())
 }
 
-/// Each warning of the scene, once, on stderr.
+/// Each warning of the scene (from its files and from `phong::lint`), once, on stderr.
 fn print_warnings(scene: &Scene) {
-    for warning in &scene.warnings {
+    for warning in scene.warnings.iter().chain(&phong::lint::lint(scene)) {
         eprintln!("warning: {warning}");
     }
 }

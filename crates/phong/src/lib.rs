@@ -41,12 +41,15 @@
 //! - The library prints nothing, reads no environment variables and does no timing.
 
 pub mod accel;
+pub mod aov;
 pub mod camera;
 pub mod color;
+pub mod explain;
 pub mod geometry;
 pub mod image;
 pub mod io;
 pub mod light;
+pub mod lint;
 pub mod material;
 pub mod math;
 pub mod mesh;

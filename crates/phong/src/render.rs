@@ -354,7 +354,7 @@ pub fn shade(
 /// Gouraud shading of one light: `f·c·Il·(kd·max(N·L, 0) + ks·spec)` evaluated at the three
 /// corners with their own `N`, `L` and `V`, then interpolated with the hit's barycentric
 /// weights. Shadows are not part of it: the caller tests them at the hit point.
-fn gouraud_light_terms(
+pub fn gouraud_light_terms(
     scene: &Scene,
     ray: &Ray,
     corners: &GouraudCorners,

@@ -656,6 +656,11 @@ impl Reader<'_> {
             )?;
         let mut warnings = self.warnings.borrow_mut();
         warnings.extend(data.warnings.iter().cloned());
+        warnings.extend(crate::lint::mesh_warnings(
+            &data,
+            &transform,
+            &path.display().to_string(),
+        ));
         if degenerate > 0 {
             warnings.push(format!(
                 "{}: skipped {degenerate} degenerate (zero-area) triangle{}",
