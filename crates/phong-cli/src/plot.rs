@@ -159,13 +159,14 @@ fn lobe_figure<DB: DrawingBackend>(
     let (polar, cartesian) = root.split_horizontally(width * 9 / 20);
     let angles: Vec<f64> = (-900..=900).map(|i| f64::from(i) / 10.0).collect();
 
-    // Polar: the distance from the surface point is spec, the direction is φ from R.
+    // Polar: the distance from the surface point is spec, the direction is φ from R. The
+    // ranges (1.3 wide, 1.2 high) match the panel's shape, so ns = 1 draws a true circle.
     let mut chart = ChartBuilder::on(&polar)
         .caption("polar: distance = spec, angle = φ from R", (FAMILY, 16))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(44)
-        .build_cartesian_2d(-1.1f64..1.1f64, -0.05f64..1.15f64)
+        .build_cartesian_2d(-0.65f64..0.65f64, -0.05f64..1.15f64)
         .map_err(drawing)?;
     chart
         .configure_mesh()

@@ -180,10 +180,9 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
     }
     let text = std::fs::read_to_string(&args.scene)
         .with_context(|| format!("cannot read {}", args.scene.display()))?;
-    let base = DocumentMut::from(
-        text.parse::<toml_edit::DocumentMut>()
-            .map_err(|e| anyhow::anyhow!("{}: {e}", args.scene.display()))?,
-    );
+    let base: DocumentMut = text
+        .parse()
+        .map_err(|e| anyhow::anyhow!("{}: {e}", args.scene.display()))?;
     let base_dir = args.scene.parent().map(Path::to_owned).unwrap_or_default();
     let name = args.scene.display().to_string();
 
@@ -225,7 +224,23 @@ fn write_sheet(
     path: &Path,
 ) -> Result<()> {
     register_font();
-    let cell_width = images.iter().map(|(i, _)| i.width()).max().unwrap_or(1);
+    let style = (FAMILY, 15)
+        .into_font()
+        .color(&BLACK)
+        .pos(Pos::new(HPos::Center, VPos::Top));
+    // A cell is as wide as its widest image or label line, so labels never overlap.
+    let label_width = images
+        .iter()
+        .flat_map(|(_, label)| label.iter())
+        .map(|text| {
+            plotters::style::FontDesc::new(FontFamily::Name(FAMILY), 15.0, FontStyle::Normal)
+                .box_size(text)
+                .map_or(0, |(w, _)| w)
+        })
+        .max()
+        .unwrap_or(0);
+    let image_width = images.iter().map(|(i, _)| i.width()).max().unwrap_or(1);
+    let cell_width = image_width.max(label_width + GAP);
     let image_height = images.iter().map(|(i, _)| i.height()).max().unwrap_or(1);
     let lines = images.iter().map(|(_, l)| l.len()).max().unwrap_or(0) as u32;
     let cell_height = image_height + lines * LINE_HEIGHT + GAP;
@@ -235,7 +250,8 @@ fn write_sheet(
     let height = rows * (cell_height + GAP) + GAP;
     let mut rgb = vec![255u8; width as usize * height as usize * 3];
     for (index, (image, _)) in images.iter().enumerate() {
-        let (left, top) = cell_origin(index as u32, columns, cell_width, cell_height);
+        let (cell_left, top) = cell_origin(index as u32, columns, cell_width, cell_height);
+        let left = cell_left + (cell_width - image.width()) / 2;
         for y in 0..image.height() {
             for x in 0..image.width() {
                 let at = ((top + y) as usize * width as usize + (left + x) as usize) * 3;
@@ -245,10 +261,6 @@ fn write_sheet(
     }
     {
         let root = BitMapBackend::with_buffer(&mut rgb, (width, height)).into_drawing_area();
-        let style = (FAMILY, 15)
-            .into_font()
-            .color(&BLACK)
-            .pos(Pos::new(HPos::Center, VPos::Top));
         for (index, (_, label)) in images.iter().enumerate() {
             let (left, top) = cell_origin(index as u32, columns, cell_width, cell_height);
             for (line, text) in label.iter().enumerate() {
