@@ -160,13 +160,24 @@ fn lobe_figure<DB: DrawingBackend>(
     let angles: Vec<f64> = (-900..=900).map(|i| f64::from(i) / 10.0).collect();
 
     // Polar: the distance from the surface point is spec, the direction is φ from R. The
-    // ranges (1.3 wide, 1.2 high) match the panel's shape, so ns = 1 draws a true circle.
+    // ranges (1.3 wide, 1.2 high) match the panel's shape, so Phong's ns = 1 draws a true
+    // circle; a wider lobe (Blinn-Phong's cos(φ/2)) widens the x range so nothing is cut off.
+    let widest = exponents
+        .iter()
+        .flat_map(|&ns| {
+            angles.iter().map(move |&degrees| {
+                let phi = f64::to_radians(degrees);
+                (lobe_spec(model, phi, ns) * phi.sin()).abs()
+            })
+        })
+        .fold(0.0f64, f64::max);
+    let half_width = (widest * 1.08).max(0.65);
     let mut chart = ChartBuilder::on(&polar)
         .caption("polar: distance = spec, angle = φ from R", (FAMILY, 16))
         .margin(12)
         .x_label_area_size(36)
         .y_label_area_size(44)
-        .build_cartesian_2d(-0.65f64..0.65f64, -0.05f64..1.15f64)
+        .build_cartesian_2d(-half_width..half_width, -0.05f64..1.15f64)
         .map_err(drawing)?;
     chart
         .configure_mesh()
