@@ -20,7 +20,7 @@ pub enum Command {
     /// Render a scene file (or, without one, the built-in lecture scene) to an image.
     ///
     /// The format follows the extension of OUT: .png (8-bit, the scene's encoding), .pfm or
-    /// .exr (32-bit float, linear, unclamped). Flags override the scene file's [render] keys.
+    /// .exr (32-bit float, linear, unclamped). Flags override the scene file's \[render\] keys.
     Render(RenderArgs),
     /// Validate a scene file and summarise it, without rendering.
     Check(CheckArgs),
