@@ -501,7 +501,7 @@ mod tests {
     impl Builder {
         /// Adds `bytes` as a buffer view (4-byte aligned) and returns its index.
         fn view(&mut self, bytes: &[u8]) -> usize {
-            while self.buffer.len() % 4 != 0 {
+            while !self.buffer.len().is_multiple_of(4) {
                 self.buffer.push(0);
             }
             self.views.push(format!(

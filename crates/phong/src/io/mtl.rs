@@ -301,19 +301,19 @@ impl MtlParser<'_> {
         column: u32,
     ) -> Result<Option<Color>, MeshError> {
         let tokens: Vec<(u32, &[u8])> = tokens.collect();
-        if let Some((_, form)) = tokens.first() {
-            if form.eq_ignore_ascii_case(b"spectral") || form.eq_ignore_ascii_case(b"xyz") {
-                self.warn(
-                    format!("colour {}", shown(form)),
-                    line,
-                    format!(
-                        "`{} {}` colours are not read; the statement is ignored",
-                        shown(what),
-                        shown(form)
-                    ),
-                );
-                return Ok(None);
-            }
+        if let Some((_, form)) = tokens.first()
+            && (form.eq_ignore_ascii_case(b"spectral") || form.eq_ignore_ascii_case(b"xyz"))
+        {
+            self.warn(
+                format!("colour {}", shown(form)),
+                line,
+                format!(
+                    "`{} {}` colours are not read; the statement is ignored",
+                    shown(what),
+                    shown(form)
+                ),
+            );
+            return Ok(None);
         }
         let values = tokens
             .iter()
