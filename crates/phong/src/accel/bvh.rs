@@ -1,50 +1,159 @@
-//! A binary BVH built with the binned surface area heuristic, stored depth-first in one
-//! array of 32-byte nodes with `f32` bounds.
+//! A four-wide BVH built with the binned surface area heuristic.
 //!
-//! Bounds are rounded outwards when converted to `f32`, and the far end of each slab test is
-//! widened by a few ulps (Ize, "Robust BVH Ray Traversal", JCGT 2013), so that no ray that
-//! meets a primitive can miss the boxes around it.
+//! The builder works on `f32` boxes (a mesh's corners are `f32`, so its triangle boxes are
+//! exact; other boxes are rounded outwards) and makes a binary tree: each node is split where
+//! the binned SAH is cheapest, and the bins also give both children's bounds and centroid
+//! bounds, so each node costs one binning pass and one partition pass. Large subtrees are
+//! built in parallel. The binary tree is then collapsed into nodes of four children whose
+//! boxes are stored axis by axis (`min[axis][child]`), so that one ray is tested against the
+//! four boxes together in straight-line `f32` code the compiler vectorises.
+//!
+//! The far end of each slab test is widened by a few ulps (Ize, "Robust BVH Ray Traversal",
+//! JCGT 2013), so that no ray that meets a primitive can miss the boxes around it.
 
-use crate::math::{Aabb, Interval, Ray, Vec3};
+use glam::{Vec3A, Vec4};
 
-/// Primitives per leaf the builder aims for; larger leaves are made only when splitting
-/// does not pay.
+use crate::math::{Aabb, Interval, Ray};
+
+/// Primitives per leaf the builder aims for; larger leaves are made only when no split
+/// separates the primitives.
 const MAX_LEAF_SIZE: usize = 4;
 /// Bins of the SAH sweep.
 const BINS: usize = 16;
+/// Beyond this depth of the binary tree nodes are split in half by count, which bounds the
+/// depth by `MAX_DEPTH + 32` whatever the input.
+const MAX_DEPTH: usize = 64;
 /// Below this many primitives a subtree is built on the current thread.
 #[cfg(feature = "parallel")]
-const PARALLEL_THRESHOLD: usize = 8192;
+const PARALLEL_THRESHOLD: usize = 4096;
+/// The cost of visiting a node relative to one primitive test, for the SAH. Measured with
+/// callgrind on icospheres: 2 and 3 give smaller trees (27 and 22 bytes per triangle instead
+/// of 35) but 9 % and 19 % more instructions per ray.
+const TRAVERSAL_COST: f32 = 1.0;
+/// The `child` of a node's unused slot.
+const EMPTY_SLOT: u32 = u32::MAX;
 
-/// One node: its bounds, and either two children or a range of primitives.
+/// An axis-aligned box in `f32`, the builder's working type.
 #[derive(Clone, Copy, Debug, PartialEq)]
-#[repr(C)]
+pub(crate) struct Bounds32 {
+    min: Vec3A,
+    max: Vec3A,
+}
+
+impl Bounds32 {
+    const EMPTY: Self = Self {
+        min: Vec3A::INFINITY,
+        max: Vec3A::NEG_INFINITY,
+    };
+
+    /// The box around three points (exact: no rounding).
+    pub(crate) fn around_triangle(p0: [f32; 3], p1: [f32; 3], p2: [f32; 3]) -> Self {
+        let (a, b, c) = (Vec3A::from(p0), Vec3A::from(p1), Vec3A::from(p2));
+        Self {
+            min: a.min(b).min(c),
+            max: a.max(b).max(c),
+        }
+    }
+
+    /// The smallest `f32` box holding `bounds` (rounded outwards).
+    fn outward(bounds: &Aabb) -> Self {
+        let down = |x: f64| {
+            let y = x as f32;
+            if f64::from(y) > x { y.next_down() } else { y }
+        };
+        let up = |x: f64| {
+            let y = x as f32;
+            if f64::from(y) < x { y.next_up() } else { y }
+        };
+        Self {
+            min: Vec3A::new(down(bounds.min.x), down(bounds.min.y), down(bounds.min.z)),
+            max: Vec3A::new(up(bounds.max.x), up(bounds.max.y), up(bounds.max.z)),
+        }
+    }
+
+    /// The same box in `f64` (exact).
+    pub(crate) fn to_aabb(self) -> Aabb {
+        Aabb {
+            min: self.min.as_dvec3(),
+            max: self.max.as_dvec3(),
+        }
+    }
+
+    #[inline(always)]
+    fn union(self, other: Self) -> Self {
+        Self {
+            min: self.min.min(other.min),
+            max: self.max.max(other.max),
+        }
+    }
+
+    #[inline(always)]
+    fn including(self, p: Vec3A) -> Self {
+        Self {
+            min: self.min.min(p),
+            max: self.max.max(p),
+        }
+    }
+
+    /// Twice the centroid: the builder only compares centroids, so the halving is skipped.
+    #[inline(always)]
+    fn doubled_centroid(&self) -> Vec3A {
+        self.min + self.max
+    }
+
+    /// Half the surface area (0 for an empty box): the SAH only compares areas.
+    #[inline(always)]
+    fn half_area(&self) -> f32 {
+        let d = (self.max - self.min).max(Vec3A::ZERO);
+        d.x * d.y + d.y * d.z + d.z * d.x
+    }
+}
+
+/// A node of four children, boxes stored axis by axis: `min[axis][child]`.
+#[derive(Clone, Copy, Debug, PartialEq)]
+#[repr(C, align(64))]
 struct Node {
-    min: [f32; 3],
-    max: [f32; 3],
-    /// Leaf: the first primitive of its range. Inner node: the index of the second child
-    /// (the first child follows the node itself).
-    offset: u32,
-    /// Leaf: the number of primitives (> 0). Inner node: 0 in the low 16 bits, the split axis
-    /// in the high 16 bits.
-    count_and_axis: u32,
+    min: [Vec4; 3],
+    max: [Vec4; 3],
+    /// Inner child: its node index. Leaf child: its first primitive. Unused: `EMPTY_SLOT`.
+    child: [u32; 4],
+    /// Leaf child: its number of primitives (> 0). Inner or unused: 0.
+    count: [u32; 4],
 }
 
 impl Node {
-    fn is_leaf(&self) -> bool {
-        self.count_and_axis & 0xffff != 0
-    }
+    /// No children: empty boxes, which every ray misses.
+    const EMPTY: Self = Self {
+        min: [Vec4::INFINITY; 3],
+        max: [Vec4::NEG_INFINITY; 3],
+        child: [EMPTY_SLOT; 4],
+        count: [0; 4],
+    };
+}
 
-    fn count(&self) -> usize {
-        (self.count_and_axis & 0xffff) as usize
-    }
+/// A node of the binary tree the builder makes before it is collapsed.
+#[derive(Clone, Copy, Debug)]
+struct BinaryNode {
+    min: [f32; 3],
+    max: [f32; 3],
+    /// Leaf: the first primitive. Inner node: the index of the second child (the first
+    /// follows the node itself).
+    offset: u32,
+    /// Leaf: the number of primitives (> 0). Inner node: 0.
+    count: u32,
+}
 
-    fn axis(&self) -> usize {
-        (self.count_and_axis >> 16) as usize
+impl BinaryNode {
+    fn half_area(&self) -> f32 {
+        Bounds32 {
+            min: self.min.into(),
+            max: self.max.into(),
+        }
+        .half_area()
     }
 }
 
-/// A bounding volume hierarchy over primitives numbered `0..n` in the build's order.
+/// A four-wide bounding volume hierarchy over primitives numbered `0..n` in the build's order.
 #[derive(Clone, Debug, Default, PartialEq)]
 pub struct Bvh {
     nodes: Vec<Node>,
@@ -52,15 +161,14 @@ pub struct Bvh {
 
 /// A ray prepared for box tests: `f32` origin and reciprocal direction.
 #[derive(Clone, Copy, Debug)]
-pub struct BvhRay {
+struct BvhRay {
     origin: [f32; 3],
     inverse_direction: [f32; 3],
     negative: [bool; 3],
 }
 
 impl BvhRay {
-    /// Prepares `ray` for traversal.
-    pub fn new(ray: &Ray) -> Self {
+    fn new(ray: &Ray) -> Self {
         let inverse = ray.direction.recip();
         Self {
             origin: ray.origin.as_vec3().to_array(),
@@ -70,43 +178,96 @@ impl BvhRay {
         }
     }
 
-    /// The entry distance of the ray into the node's box, if it meets the box within
-    /// `(t_min, t_max)`.
+    /// The entry distances of the ray into the node's four boxes, and a bit mask of those
+    /// it meets within `(t_min, t_max)` (bit `i`: child `i`).
     #[inline(always)]
-    fn enter(&self, node: &Node, t_min: f32, t_max: f32) -> Option<f32> {
+    fn enter(&self, node: &Node, t_min: f32, t_max: f32) -> (Vec4, u32) {
         // 1 + 2γ(3) for f32: covers the rounding of the three operations of each slab.
         const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5;
-        let mut near = t_min;
-        let mut far = t_max;
+        let mut near = Vec4::splat(t_min);
+        let mut far = Vec4::splat(t_max);
         for axis in 0..3 {
             let (low, high) = if self.negative[axis] {
                 (node.max[axis], node.min[axis])
             } else {
                 (node.min[axis], node.max[axis])
             };
-            let t_low = (low - self.origin[axis]) * self.inverse_direction[axis];
-            let t_high = (high - self.origin[axis]) * self.inverse_direction[axis] * WIDEN;
-            // `max`/`min` return the other operand for NaN (0·∞ on a slab boundary), which
-            // leaves that axis unconstrained: conservative.
-            near = near.max(t_low);
-            far = far.min(t_high);
+            let origin = Vec4::splat(self.origin[axis]);
+            let inverse = Vec4::splat(self.inverse_direction[axis]);
+            let t_low = (low - origin) * inverse;
+            let t_high = (high - origin) * inverse * WIDEN;
+            // 0·∞ on a slab boundary is NaN. With the new value first, `max`/`min` keep the
+            // old bound for NaN (`f32::max` ignores NaN, and SSE's `maxps` returns its second
+            // operand), which leaves that axis unconstrained: conservative.
+            near = t_low.max(near);
+            far = t_high.min(far);
         }
-        (near <= far).then_some(near)
+        (near, near.cmple(far).bitmask())
     }
 }
 
-/// A node under construction.
-enum BuildNode {
-    Leaf {
-        bounds: Aabb,
-        first: usize,
-        count: usize,
-    },
-    Inner {
-        bounds: Aabb,
-        axis: usize,
-        children: Box<[BuildNode; 2]>,
-    },
+/// Something to visit: a node (`count == 0`) or a leaf's range of primitives, with the
+/// distance at which the ray enters its box.
+#[derive(Clone, Copy, Debug, Default)]
+struct Visit {
+    child: u32,
+    count: u32,
+    near: f32,
+}
+
+/// The traversal stack: a fixed array for the usual depths, a vector beyond (never needed by
+/// trees of ordinary depth, but a deep tree must not lose hits).
+struct Stack {
+    fixed: [Visit; 48],
+    len: usize,
+    spill: Vec<Visit>,
+}
+
+impl Stack {
+    #[inline(always)]
+    fn new() -> Self {
+        Self {
+            fixed: [Visit::default(); 48],
+            len: 0,
+            spill: Vec::new(),
+        }
+    }
+
+    #[inline(always)]
+    fn push(&mut self, visit: Visit) {
+        if self.len < self.fixed.len() {
+            self.fixed[self.len] = visit;
+        } else {
+            self.spill.push(visit);
+        }
+        self.len += 1;
+    }
+
+    #[inline(always)]
+    fn pop(&mut self) -> Option<Visit> {
+        if self.len == 0 {
+            return None;
+        }
+        self.len -= 1;
+        if self.len < self.fixed.len() {
+            Some(self.fixed[self.len])
+        } else {
+            self.spill.pop()
+        }
+    }
+}
+
+/// `x` rounded up to an `f32`, so that an `f32` comparison against it never cuts off a
+/// distance the `f64` interval still holds.
+fn up(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) < x { y.next_up() } else { y }
+}
+
+/// `x` rounded down to an `f32`.
+fn down(x: f64) -> f32 {
+    let y = x as f32;
+    if f64::from(y) > x { y.next_down() } else { y }
 }
 
 impl Bvh {
@@ -114,18 +275,42 @@ impl Bvh {
     /// leaf ranges index `order`, so callers store their primitives in that order
     /// (`permuted[i] = original[order[i]]`).
     pub fn build(boxes: &[Aabb]) -> (Self, Vec<u32>) {
+        Self::build_f32(boxes.iter().map(Bounds32::outward).collect())
+    }
+
+    /// [`Bvh::build`] over boxes already in `f32`.
+    pub(crate) fn build_f32(boxes: Vec<Bounds32>) -> (Self, Vec<u32>) {
         let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
         if boxes.is_empty() {
             return (Self::default(), order);
         }
-        let centroids: Vec<Vec3> = boxes.iter().map(|b| 0.5 * (b.min + b.max)).collect();
+        let (bounds, centroids) =
+            boxes
+                .iter()
+                .fold((Bounds32::EMPTY, Bounds32::EMPTY), |(b, c), primitive| {
+                    (
+                        b.union(*primitive),
+                        c.including(primitive.doubled_centroid()),
+                    )
+                });
         let builder = Builder {
-            boxes,
-            centroids: &centroids,
+            boxes: &boxes,
+            traversal_cost: TRAVERSAL_COST,
         };
-        let root = builder.build(&mut order, 0);
-        let mut nodes = Vec::with_capacity(2 * boxes.len() / MAX_LEAF_SIZE + 1);
-        flatten(&root, &mut nodes);
+        let mut binary = Vec::with_capacity(boxes.len() / 2 + 1);
+        builder.build(
+            &mut order,
+            Task {
+                first: 0,
+                bounds,
+                centroids,
+                depth: 0,
+            },
+            &mut binary,
+        );
+        drop(boxes);
+        let mut nodes = Vec::with_capacity(binary.len() / 3 + 1);
+        collapse(&binary, 0, &mut nodes);
         (Self { nodes }, order)
     }
 
@@ -139,7 +324,7 @@ impl Bvh {
         self.nodes.len() * std::mem::size_of::<Node>()
     }
 
-    /// The number of nodes.
+    /// The number of (four-wide) nodes.
     pub fn node_count(&self) -> usize {
         self.nodes.len()
     }
@@ -164,44 +349,61 @@ impl Bvh {
         }
         let bvh_ray = BvhRay::new(ray);
         let mut range = interval;
+        let t_min = down(range.min);
+        let mut t_max = up(range.max);
         let mut closest = None;
-        let mut stack = [0u32; 64];
-        let mut depth = 0;
-        let mut index = 0usize;
+        let mut stack = Stack::new();
+        let mut visit = Visit::default();
         loop {
-            let node = &self.nodes[index];
-            if bvh_ray
-                .enter(node, range.min as f32, range.max as f32)
-                .is_some()
-            {
-                if node.is_leaf() {
-                    let first = node.offset as usize;
-                    for primitive in first..first + node.count() {
-                        if let Some(t) = intersect(primitive, range) {
-                            range.max = t;
-                            closest = Some((primitive, t));
-                        }
+            if visit.count > 0 {
+                let first = visit.child as usize;
+                for primitive in first..first + visit.count as usize {
+                    if let Some(t) = intersect(primitive, range) {
+                        range.max = t;
+                        t_max = up(t);
+                        closest = Some((primitive, t));
                     }
-                } else {
-                    // Visit the child on the ray's side of the split first.
-                    let (near, far) = if bvh_ray.negative[node.axis()] {
-                        (node.offset as usize, index + 1)
-                    } else {
-                        (index + 1, node.offset as usize)
+                }
+            } else {
+                let node = &self.nodes[visit.child as usize];
+                let (near, mut hit) = bvh_ray.enter(node, t_min, t_max);
+                // The children met, farthest first, so that the nearest is visited next.
+                let mut met = [Visit::default(); 4];
+                let mut count = 0;
+                while hit != 0 {
+                    let child = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    let mut at = count;
+                    while at > 0 && met[at - 1].near < near[child] {
+                        met[at] = met[at - 1];
+                        at -= 1;
+                    }
+                    met[at] = Visit {
+                        child: node.child[child],
+                        count: node.count[child],
+                        near: near[child],
                     };
-                    if depth < stack.len() {
-                        stack[depth] = far as u32;
-                        depth += 1;
+                    count += 1;
+                }
+                if count > 0 {
+                    for &far in &met[..count - 1] {
+                        stack.push(far);
                     }
-                    index = near;
+                    visit = met[count - 1];
                     continue;
                 }
             }
-            if depth == 0 {
-                return closest;
+            // The next box still in front of the closest hit.
+            loop {
+                match stack.pop() {
+                    None => return closest,
+                    Some(next) if next.near <= t_max => {
+                        visit = next;
+                        break;
+                    }
+                    Some(_) => {}
+                }
             }
-            depth -= 1;
-            index = stack[depth] as usize;
         }
     }
 
@@ -216,33 +418,34 @@ impl Bvh {
             return false;
         }
         let bvh_ray = BvhRay::new(ray);
-        let (t_min, t_max) = (interval.min as f32, interval.max as f32);
-        let mut stack = [0u32; 64];
-        let mut depth = 0;
-        let mut index = 0usize;
+        let (t_min, t_max) = (down(interval.min), up(interval.max));
+        let mut stack = Stack::new();
+        let mut visit = Visit::default();
         loop {
-            let node = &self.nodes[index];
-            if bvh_ray.enter(node, t_min, t_max).is_some() {
-                if node.is_leaf() {
-                    let first = node.offset as usize;
-                    if (first..first + node.count()).any(|primitive| intersect(primitive, interval))
-                    {
-                        return true;
-                    }
-                } else {
-                    if depth < stack.len() {
-                        stack[depth] = node.offset;
-                        depth += 1;
-                    }
-                    index += 1;
-                    continue;
+            if visit.count > 0 {
+                let first = visit.child as usize;
+                if (first..first + visit.count as usize)
+                    .any(|primitive| intersect(primitive, interval))
+                {
+                    return true;
+                }
+            } else {
+                let node = &self.nodes[visit.child as usize];
+                let (_, mut hit) = bvh_ray.enter(node, t_min, t_max);
+                while hit != 0 {
+                    let child = hit.trailing_zeros() as usize;
+                    hit &= hit - 1;
+                    stack.push(Visit {
+                        child: node.child[child],
+                        count: node.count[child],
+                        near: 0.0,
+                    });
                 }
             }
-            if depth == 0 {
-                return false;
+            match stack.pop() {
+                Some(next) => visit = next,
+                None => return false,
             }
-            depth -= 1;
-            index = stack[depth] as usize;
         }
     }
 }
@@ -267,238 +470,270 @@ where
     closest
 }
 
+/// Collapses the binary subtree at `index` into four-wide nodes, appended to `nodes`;
+/// returns the index of its top node.
+///
+/// Of the children gathered so far, the inner one with the largest surface area (the one
+/// rays are likeliest to enter) is replaced by its two children, until there are four or
+/// only leaves are left.
+fn collapse(binary: &[BinaryNode], index: usize, nodes: &mut Vec<Node>) -> u32 {
+    let me = nodes.len();
+    nodes.push(Node::EMPTY);
+    let mut children = [index; 4];
+    let mut len = 1;
+    while len < 4 {
+        let widest = (0..len)
+            .filter(|&i| binary[children[i]].count == 0)
+            .max_by(|&a, &b| {
+                binary[children[a]]
+                    .half_area()
+                    .total_cmp(&binary[children[b]].half_area())
+            });
+        let Some(i) = widest else { break };
+        let opened = children[i];
+        children[i] = opened + 1;
+        children[len] = binary[opened].offset as usize;
+        len += 1;
+    }
+    let mut node = Node::EMPTY;
+    for (slot, &child) in children[..len].iter().enumerate() {
+        let b = &binary[child];
+        for axis in 0..3 {
+            node.min[axis][slot] = b.min[axis];
+            node.max[axis][slot] = b.max[axis];
+        }
+        if b.count > 0 {
+            node.child[slot] = b.offset;
+            node.count[slot] = b.count;
+        } else {
+            node.child[slot] = collapse(binary, child, nodes);
+        }
+    }
+    nodes[me] = node;
+    me as u32
+}
+
 struct Builder<'a> {
-    boxes: &'a [Aabb],
-    centroids: &'a [Vec3],
+    boxes: &'a [Bounds32],
+    traversal_cost: f32,
+}
+
+/// The subtree to build: where its primitives start in the final order, their bounds and
+/// the bounds of their (doubled) centroids, and its depth.
+#[derive(Clone, Copy)]
+struct Task {
+    first: usize,
+    bounds: Bounds32,
+    centroids: Bounds32,
+    depth: usize,
 }
 
 #[derive(Clone, Copy)]
 struct Bin {
-    bounds: Aabb,
+    bounds: Bounds32,
+    centroids: Bounds32,
     count: usize,
 }
 
-impl Builder<'_> {
-    /// Builds the subtree over `primitives`, which start at `first` in the final order.
-    fn build(&self, primitives: &mut [u32], first: usize) -> BuildNode {
-        let bounds = primitives
-            .iter()
-            .fold(Aabb::EMPTY, |b, &p| b.union(self.boxes[p as usize]));
-        let count = primitives.len();
-        let leaf = BuildNode::Leaf {
-            bounds,
-            first,
-            count,
-        };
-        if count <= 1 {
-            return leaf;
-        }
-        let centroid_bounds = primitives
-            .iter()
-            .fold(Aabb::EMPTY, |b, &p| b.including(self.centroids[p as usize]));
-        let extent = centroid_bounds.max - centroid_bounds.min;
-        let axis = extent.max_position();
-        let split = if extent[axis] > 0.0 {
-            self.best_split(primitives, &centroid_bounds, axis, bounds)
-        } else {
-            None
-        };
-        let middle = match split {
-            Some(bin) => {
-                let bin_of = |p: u32| self.bin_of(p, &centroid_bounds, axis);
-                partition(primitives, |&p| bin_of(p) <= bin)
-            }
-            None => 0,
-        };
-        // No useful split (all centroids coincide, or splitting never pays): a leaf if it is
-        // small enough, otherwise a split by count so that the tree stays balanced.
-        let middle = if middle == 0 || middle == count {
-            if count <= MAX_LEAF_SIZE * 4 {
-                return leaf;
-            }
-            count / 2
-        } else {
-            middle
-        };
-        let (left, right) = primitives.split_at_mut(middle);
-        let children = self.build_pair(left, right, first, count);
-        BuildNode::Inner {
-            bounds,
-            axis,
-            children: Box::new(children),
-        }
-    }
+impl Bin {
+    const EMPTY: Self = Self {
+        bounds: Bounds32::EMPTY,
+        centroids: Bounds32::EMPTY,
+        count: 0,
+    };
 
-    #[cfg(feature = "parallel")]
-    fn build_pair(
-        &self,
-        left: &mut [u32],
-        right: &mut [u32],
-        first: usize,
-        count: usize,
-    ) -> [BuildNode; 2] {
-        let right_first = first + left.len();
-        if count > PARALLEL_THRESHOLD {
-            let (a, b) = rayon::join(
-                || self.build(left, first),
-                || self.build(right, right_first),
-            );
-            [a, b]
-        } else {
-            [self.build(left, first), self.build(right, right_first)]
+    fn union(self, other: Self) -> Self {
+        Self {
+            bounds: self.bounds.union(other.bounds),
+            centroids: self.centroids.union(other.centroids),
+            count: self.count + other.count,
         }
-    }
-
-    #[cfg(not(feature = "parallel"))]
-    fn build_pair(
-        &self,
-        left: &mut [u32],
-        right: &mut [u32],
-        first: usize,
-        _count: usize,
-    ) -> [BuildNode; 2] {
-        let right_first = first + left.len();
-        [self.build(left, first), self.build(right, right_first)]
-    }
-
-    fn bin_of(&self, primitive: u32, centroid_bounds: &Aabb, axis: usize) -> usize {
-        let low = centroid_bounds.min[axis];
-        let extent = centroid_bounds.max[axis] - low;
-        let position = (self.centroids[primitive as usize][axis] - low) / extent;
-        ((position * BINS as f64) as usize).min(BINS - 1)
-    }
-
-    /// The last bin of the left side of the cheapest split by the surface area heuristic,
-    /// or `None` when no split is cheaper than a leaf.
-    fn best_split(
-        &self,
-        primitives: &[u32],
-        centroid_bounds: &Aabb,
-        axis: usize,
-        bounds: Aabb,
-    ) -> Option<usize> {
-        let mut bins = [Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        }; BINS];
-        for &p in primitives {
-            let bin = &mut bins[self.bin_of(p, centroid_bounds, axis)];
-            bin.bounds = bin.bounds.union(self.boxes[p as usize]);
-            bin.count += 1;
-        }
-        // Sweep from the right to know each right side's area and count.
-        let mut right_area = [0.0; BINS];
-        let mut right_count = [0usize; BINS];
-        let mut accumulated = Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        };
-        for i in (1..BINS).rev() {
-            accumulated.bounds = accumulated.bounds.union(bins[i].bounds);
-            accumulated.count += bins[i].count;
-            right_area[i] = surface_area(&accumulated.bounds);
-            right_count[i] = accumulated.count;
-        }
-        let mut left = Bin {
-            bounds: Aabb::EMPTY,
-            count: 0,
-        };
-        let mut best: Option<(usize, f64)> = None;
-        for i in 0..BINS - 1 {
-            left.bounds = left.bounds.union(bins[i].bounds);
-            left.count += bins[i].count;
-            if left.count == 0 || right_count[i + 1] == 0 {
-                continue;
-            }
-            let cost = surface_area(&left.bounds) * left.count as f64
-                + right_area[i + 1] * right_count[i + 1] as f64;
-            if best.is_none_or(|(_, best_cost)| cost < best_cost) {
-                best = Some((i, cost));
-            }
-        }
-        let (bin, cost) = best?;
-        // Traversal costs about one primitive test; a leaf costs one test per primitive.
-        let split_cost = 1.0 + cost / surface_area(&bounds).max(f64::MIN_POSITIVE);
-        let leaf_cost = primitives.len() as f64;
-        (split_cost < leaf_cost || primitives.len() > MAX_LEAF_SIZE).then_some(bin)
     }
 }
 
-fn surface_area(b: &Aabb) -> f64 {
-    if b.is_empty() {
-        return 0.0;
+impl Builder<'_> {
+    /// Appends the subtree over `primitives` to `nodes`, depth-first: each inner node is
+    /// followed by its first child.
+    fn build(&self, primitives: &mut [u32], task: Task, nodes: &mut Vec<BinaryNode>) {
+        let index = nodes.len();
+        nodes.push(BinaryNode {
+            min: task.bounds.min.to_array(),
+            max: task.bounds.max.to_array(),
+            offset: task.first as u32,
+            count: primitives.len() as u32,
+        });
+        let count = primitives.len();
+        let Some((middle, left, right)) = self.split(primitives, &task) else {
+            return;
+        };
+        nodes[index].count = 0;
+        let (left_primitives, right_primitives) = primitives.split_at_mut(middle);
+        let left_task = Task {
+            first: task.first,
+            bounds: left.bounds,
+            centroids: left.centroids,
+            depth: task.depth + 1,
+        };
+        let right_task = Task {
+            first: task.first + middle,
+            bounds: right.bounds,
+            centroids: right.centroids,
+            depth: task.depth + 1,
+        };
+        #[cfg(feature = "parallel")]
+        if count > PARALLEL_THRESHOLD {
+            // The second child into a vector of its own, whose node indices then move by
+            // where it lands.
+            let mut right_nodes = Vec::with_capacity(right_primitives.len() / 2 + 1);
+            rayon::join(
+                || self.build(left_primitives, left_task, nodes),
+                || self.build(right_primitives, right_task, &mut right_nodes),
+            );
+            let base = nodes.len() as u32;
+            nodes[index].offset = base;
+            nodes.extend(right_nodes.into_iter().map(|mut node| {
+                if node.count == 0 {
+                    node.offset += base;
+                }
+                node
+            }));
+            return;
+        }
+        self.build(left_primitives, left_task, nodes);
+        nodes[index].offset = nodes.len() as u32;
+        self.build(right_primitives, right_task, nodes);
     }
-    let d = b.max - b.min;
-    2.0 * (d.x * d.y + d.y * d.z + d.z * d.x)
+
+    /// Where to split `primitives` (reordered so that the first `middle` go left) and the
+    /// two sides' bins, or `None` for a leaf.
+    fn split(&self, primitives: &mut [u32], task: &Task) -> Option<(usize, Bin, Bin)> {
+        let count = primitives.len();
+        if count <= 1 {
+            return None;
+        }
+        let extent = task.centroids.max - task.centroids.min;
+        let axis = extent.max_position();
+        if task.depth < MAX_DEPTH && extent[axis] > 0.0 {
+            return self.sah_split(primitives, task, axis);
+        }
+        // All centroids coincide (or the tree is deep): a leaf if it is small enough,
+        // otherwise a split by count so that the tree stays balanced.
+        if count <= MAX_LEAF_SIZE * 4 {
+            return None;
+        }
+        let middle = count / 2;
+        let side = |primitives: &[u32]| {
+            primitives.iter().fold(Bin::EMPTY, |bin, &p| {
+                let b = self.boxes[p as usize];
+                Bin {
+                    bounds: bin.bounds.union(b),
+                    centroids: bin.centroids.including(b.doubled_centroid()),
+                    count: bin.count + 1,
+                }
+            })
+        };
+        let (left, right) = primitives.split_at(middle);
+        Some((middle, side(left), side(right)))
+    }
+
+    /// The cheapest split by the binned surface area heuristic along `axis` (on which the
+    /// centroids spread), or `None` when a leaf is cheaper and small enough.
+    fn sah_split(
+        &self,
+        primitives: &mut [u32],
+        task: &Task,
+        axis: usize,
+    ) -> Option<(usize, Bin, Bin)> {
+        // Fewer bins for small nodes: most nodes are small, and the sweep's cost is per bin.
+        if primitives.len() <= 16 {
+            self.sah_split_with::<4>(primitives, task, axis)
+        } else if primitives.len() <= 256 {
+            self.sah_split_with::<8>(primitives, task, axis)
+        } else {
+            self.sah_split_with::<BINS>(primitives, task, axis)
+        }
+    }
+
+    fn sah_split_with<const N: usize>(
+        &self,
+        primitives: &mut [u32],
+        task: &Task,
+        axis: usize,
+    ) -> Option<(usize, Bin, Bin)> {
+        let low = task.centroids.min[axis];
+        // A multiplication per primitive instead of a division; the last bin takes the
+        // centroids that rounding puts at or past its end.
+        let scale = N as f32 / (task.centroids.max[axis] - low);
+        let bin_of =
+            |b: &Bounds32| (((b.doubled_centroid()[axis] - low) * scale) as usize).min(N - 1);
+        let mut bins = [Bin::EMPTY; N];
+        for &p in primitives.iter() {
+            let b = self.boxes[p as usize];
+            let bin = &mut bins[bin_of(&b)];
+            bin.bounds = bin.bounds.union(b);
+            bin.centroids = bin.centroids.including(b.doubled_centroid());
+            bin.count += 1;
+        }
+        // Sweep from the right to know each right side, then from the left for the costs.
+        let mut right_sides = [Bin::EMPTY; N];
+        let mut accumulated = Bin::EMPTY;
+        for i in (1..N).rev() {
+            accumulated = accumulated.union(bins[i]);
+            right_sides[i] = accumulated;
+        }
+        let mut left = Bin::EMPTY;
+        let mut best: Option<(usize, f32, Bin)> = None;
+        for i in 0..N - 1 {
+            left = left.union(bins[i]);
+            let right = &right_sides[i + 1];
+            if left.count == 0 || right.count == 0 {
+                continue;
+            }
+            let cost = left.bounds.half_area() * left.count as f32
+                + right.bounds.half_area() * right.count as f32;
+            if best.is_none_or(|(_, best_cost, _)| cost < best_cost) {
+                best = Some((i, cost, left));
+            }
+        }
+        // The lowest and the highest centroid fall in the first and the last bin, so there
+        // is always a split with primitives on both sides.
+        let (bin, cost, left) = best?;
+        // Traversal costs about one primitive test; a leaf costs one test per primitive.
+        let count = primitives.len();
+        let split_cost =
+            self.traversal_cost + cost / task.bounds.half_area().max(f32::MIN_POSITIVE);
+        if split_cost >= count as f32 && count <= MAX_LEAF_SIZE {
+            return None;
+        }
+        let middle = partition(primitives, |p| bin_of(&self.boxes[p as usize]) <= bin);
+        debug_assert_eq!(middle, left.count);
+        Some((middle, left, right_sides[bin + 1]))
+    }
 }
 
 /// Moves the elements for which `left` holds to the front; returns how many there are.
-fn partition(items: &mut [u32], left: impl Fn(&u32) -> bool) -> usize {
-    let mut next = 0;
-    for i in 0..items.len() {
-        if left(&items[i]) {
-            items.swap(i, next);
-            next += 1;
+fn partition(items: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+    let (mut i, mut j) = (0, items.len());
+    loop {
+        while i < j && left(items[i]) {
+            i += 1;
         }
-    }
-    next
-}
-
-/// Bounds in `f32`, rounded outwards so that the `f32` box holds the `f64` one.
-fn outward(bounds: &Aabb) -> ([f32; 3], [f32; 3]) {
-    let down = |x: f64| {
-        let y = x as f32;
-        if f64::from(y) > x { y.next_down() } else { y }
-    };
-    let up = |x: f64| {
-        let y = x as f32;
-        if f64::from(y) < x { y.next_up() } else { y }
-    };
-    (
-        [down(bounds.min.x), down(bounds.min.y), down(bounds.min.z)],
-        [up(bounds.max.x), up(bounds.max.y), up(bounds.max.z)],
-    )
-}
-
-/// Writes the subtree depth-first: each inner node is followed by its first child.
-fn flatten(node: &BuildNode, nodes: &mut Vec<Node>) {
-    match node {
-        BuildNode::Leaf {
-            bounds,
-            first,
-            count,
-        } => {
-            let (min, max) = outward(bounds);
-            nodes.push(Node {
-                min,
-                max,
-                offset: *first as u32,
-                count_and_axis: *count as u32,
-            });
+        while i < j && !left(items[j - 1]) {
+            j -= 1;
         }
-        BuildNode::Inner {
-            bounds,
-            axis,
-            children,
-        } => {
-            let (min, max) = outward(bounds);
-            let index = nodes.len();
-            nodes.push(Node {
-                min,
-                max,
-                offset: 0,
-                count_and_axis: (*axis as u32) << 16,
-            });
-            flatten(&children[0], nodes);
-            nodes[index].offset = nodes.len() as u32;
-            flatten(&children[1], nodes);
+        if i >= j {
+            return i;
         }
+        items.swap(i, j - 1);
+        i += 1;
+        j -= 1;
     }
 }
 
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::math::Vec3;
 
     fn unit_boxes_along_x(n: usize) -> Vec<Aabb> {
         (0..n)

@@ -8,4 +8,5 @@
 
 mod bvh;
 
-pub use bvh::{Bvh, BvhRay, closest_hit_brute_force};
+pub(crate) use bvh::Bounds32;
+pub use bvh::{Bvh, closest_hit_brute_force};

@@ -2,7 +2,7 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::Bvh;
+use crate::accel::{Bounds32, Bvh};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{ShearedRay, TriangleHit, intersect_triangle};
@@ -169,15 +169,20 @@ impl Mesh {
 
     /// Builds the BVH and stores every per-triangle array in its order.
     fn build_bvh(&mut self) {
-        let boxes: Vec<Aabb> = (0..self.triangles.len())
-            .map(|t| {
-                let [p0, p1, p2] = self.corners(t);
-                Aabb::EMPTY.including(p0).including(p1).including(p2)
+        // The corners are `f32`, so their boxes in `f32` are exact.
+        let boxes: Vec<Bounds32> = self
+            .triangles
+            .iter()
+            .map(|&[i0, i1, i2]| {
+                Bounds32::around_triangle(
+                    self.positions[i0 as usize],
+                    self.positions[i1 as usize],
+                    self.positions[i2 as usize],
+                )
             })
             .collect();
-        self.bounds = boxes.iter().fold(Aabb::EMPTY, |b, &t| b.union(t));
-        let (bvh, order) = Bvh::build(&boxes);
-        drop(boxes);
+        self.bounds = boxes.iter().fold(Aabb::EMPTY, |b, &t| b.union(t.to_aabb()));
+        let (bvh, order) = Bvh::build_f32(boxes);
         self.bvh = bvh;
         permute(&mut self.triangles, &order);
         if let Some(indices) = &mut self.normal_indices {
