@@ -815,6 +815,20 @@ mod tests {
     }
 
     #[test]
+    fn a_ray_in_the_plane_of_a_box_face_still_finds_the_box() {
+        // y = 0 is the bottom face of every box and the ray has no y component: the slab
+        // test computes (0 − 0)·∞ = NaN for y, which must leave y unconstrained. Going −x
+        // from x = 20, the first box met is the last one, [18, 19], entered at t = 20 − 19.
+        let boxes = unit_boxes_along_x(10);
+        let (bvh, order) = Bvh::build(&boxes);
+        let ray = Ray::new(Vec3::new(20.0, 0.0, 0.5), Vec3::new(-1.0, 0.0, 0.0));
+        let hit = bvh.closest_hit(&ray, Interval::POSITIVE, |i, range| {
+            box_hit(&boxes[order[i] as usize], &ray, range)
+        });
+        assert_eq!(hit.map(|(p, t)| (order[p], t)), Some((9, 1.0)));
+    }
+
+    #[test]
     fn an_empty_hierarchy_is_never_hit() {
         let (bvh, _) = Bvh::build(&[]);
         let ray = Ray::new(Vec3::ZERO, Vec3::X);
