@@ -562,7 +562,6 @@ impl Builder<'_> {
             offset: task.first as u32,
             count: primitives.len() as u32,
         });
-        let count = primitives.len();
         let Some((middle, left, right)) = self.split(primitives, &task) else {
             return;
         };
@@ -581,7 +580,7 @@ impl Builder<'_> {
             depth: task.depth + 1,
         };
         #[cfg(feature = "parallel")]
-        if count > PARALLEL_THRESHOLD {
+        if left_primitives.len() + right_primitives.len() > PARALLEL_THRESHOLD {
             // The second child into a vector of its own, whose node indices then move by
             // where it lands.
             let mut right_nodes = Vec::with_capacity(right_primitives.len() / 2 + 1);
