@@ -17,7 +17,9 @@ use rayon::prelude::*;
 
 fn main() {
     let mut args = std::env::args().skip(1);
-    let path = args.next().expect("usage: raybench SCENE.toml [--threads N] [--repeat K]");
+    let path = args
+        .next()
+        .expect("usage: raybench SCENE.toml [--threads N] [--repeat K]");
     let mut threads = 2;
     let mut repeat = 5;
     while let Some(flag) = args.next() {
@@ -69,9 +71,9 @@ fn run(path: &str, repeat: usize) {
             scene.lights.iter().filter_map(move |light| {
                 let incidence = light.incidence(surface.point)?;
                 let ray = spawn_ray(scene, surface, incidence.to_light);
-                let t_max = light
-                    .position()
-                    .map_or(f64::INFINITY, |p| (p - ray.origin).length() - scene.ray_offset());
+                let t_max = light.position().map_or(f64::INFINITY, |p| {
+                    (p - ray.origin).length() - scene.ray_offset()
+                });
                 Some((ray, t_max))
             })
         })
@@ -97,7 +99,10 @@ fn run(path: &str, repeat: usize) {
         .fold((0, 0, 0), |(t, a, b), (count, (arrays, bvh))| {
             (t + count, a + arrays, b + bvh)
         });
-    println!("scene: {path}, {width}×{height}, {} threads", rayon::current_num_threads());
+    println!(
+        "scene: {path}, {width}×{height}, {} threads",
+        rayon::current_num_threads()
+    );
     println!("load (parse + BVH build): {:.3} s", load_seconds);
     println!(
         "primary: {} rays, {} hits, {:.4} s, {:.1} M rays/s",

@@ -90,5 +90,12 @@ fn scene_with(mesh: Mesh) -> Scene {
             material: 1,
         },
     ];
-    Scene::new(settings, camera, Color::splat(0.1), vec![light], materials, objects)
+    Scene::new(
+        settings,
+        camera,
+        Color::splat(0.1),
+        vec![light],
+        materials,
+        objects,
+    )
 }
