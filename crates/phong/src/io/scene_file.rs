@@ -182,12 +182,16 @@ pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
 }
 
 /// Parses and validates a scene from `text`; `file` names it in error messages, and mesh
-/// files are read relative to the current folder.
+/// files are read relative to the folder of `file` (the current folder for a bare name).
 ///
 /// # Errors
 /// The first problem found, with its location and key.
 pub fn parse_scene(text: &str, file: &str) -> Result<Scene, SceneError> {
-    parse_scene_with(text, file, &SceneOptions::from_files(""))
+    let base_dir = Path::new(file)
+        .parent()
+        .map(Path::to_owned)
+        .unwrap_or_default();
+    parse_scene_with(text, file, &SceneOptions::from_files(base_dir))
 }
 
 /// Parses and validates a scene from `text`, reading mesh files through `options`.
