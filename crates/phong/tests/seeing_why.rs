@@ -7,6 +7,7 @@ use std::path::Path;
 use phong::aov::{Gate, render_aovs, sum_of_f32_terms};
 use phong::explain::explain_pixel;
 use phong::geometry::mesh::icosphere;
+use phong::io::file_access::FileAccess;
 use phong::io::scene_file::{SceneOptions, parse_scene_with};
 use phong::lint::lint;
 use phong::render::{RenderControl, render};
@@ -87,10 +88,11 @@ scale = 0.45
 }
 
 fn parse(text: &str) -> Scene {
-    let load_mesh = |_: &Path| Ok(icosphere(1));
+    let load_mesh = |_: &Path, _: &FileAccess| Ok(icosphere(1));
     let options = SceneOptions {
         base_dir: Default::default(),
         load_mesh: &load_mesh,
+        access: FileAccess::Anywhere,
         limits: Limits::default(),
     };
     parse_scene_with(text, "test.toml", &options).unwrap()

@@ -18,6 +18,7 @@ use crate::camera::{Camera, CameraError, Projection};
 use crate::color::{Color, Encoding};
 use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere, Transform};
 use crate::io::MeshError;
+use crate::io::file_access::FileAccess;
 use crate::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use crate::material::Material;
 use crate::math::Vec3;
@@ -147,19 +148,35 @@ pub enum LoadError {
 pub struct SceneOptions<'a> {
     /// The folder that `file = ...` paths are relative to (the scene file's folder).
     pub base_dir: PathBuf,
-    /// Reads a mesh file (the path is already joined to `base_dir`).
-    pub load_mesh: &'a dyn Fn(&Path) -> Result<MeshData, MeshError>,
+    /// Reads a mesh file (the path is already joined to `base_dir`) and the files it names,
+    /// under the policy.
+    pub load_mesh: &'a dyn Fn(&Path, &FileAccess) -> Result<MeshData, MeshError>,
+    /// Which files may be read: anywhere, or only inside one root folder.
+    pub access: FileAccess,
     /// The largest scene accepted.
     pub limits: Limits,
 }
 
 impl SceneOptions<'_> {
-    /// Mesh paths relative to `base_dir`, read from the file system.
+    /// Mesh paths relative to `base_dir`, read from anywhere in the file system.
     pub fn from_files(base_dir: impl Into<PathBuf>) -> SceneOptions<'static> {
         SceneOptions {
             base_dir: base_dir.into(),
-            load_mesh: &super::mesh_file::load_mesh,
+            load_mesh: &super::mesh_file::load_mesh_with,
+            access: FileAccess::Anywhere,
             limits: Limits::default(),
+        }
+    }
+
+    /// Mesh paths relative to `base_dir`, and every file read confined to `root`: `..`,
+    /// absolute paths and symbolic links that lead outside it are refused.
+    pub fn confined(
+        base_dir: impl Into<PathBuf>,
+        root: impl Into<PathBuf>,
+    ) -> SceneOptions<'static> {
+        SceneOptions {
+            access: FileAccess::Within(root.into()),
+            ..Self::from_files(base_dir)
         }
     }
 }
@@ -637,8 +654,13 @@ impl Reader<'_> {
             translate: table.vec3("translate")?.unwrap_or(Vec3::ZERO),
         };
         let path = self.options.base_dir.join(file);
-        let data = (self.options.load_mesh)(&path)
-            .map_err(|error| table.error_at("file", SceneErrorKind::Mesh(error.to_string())))?;
+        let mesh_error = |message: String| table.error_at("file", SceneErrorKind::Mesh(message));
+        self.options
+            .access
+            .check(&path)
+            .map_err(|error| mesh_error(error.to_string()))?;
+        let data = (self.options.load_mesh)(&path, &self.options.access)
+            .map_err(|error| mesh_error(error.to_string()))?;
         let file_materials = match scene_material {
             Some(_) => Vec::new(),
             None => mesh_materials(&data, file, materials),
@@ -1074,7 +1096,7 @@ mod tests {
     use crate::geometry::mesh::icosphere;
     use crate::io::MeshPlace;
 
-    fn sphere_mesh(path: &Path) -> Result<MeshData, MeshError> {
+    fn sphere_mesh(path: &Path, _access: &FileAccess) -> Result<MeshData, MeshError> {
         if path.ends_with("ball.obj") {
             Ok(icosphere(3))
         } else {
@@ -1095,6 +1117,7 @@ mod tests {
         let options = SceneOptions {
             base_dir: PathBuf::from("meshes"),
             load_mesh: &sphere_mesh,
+            access: FileAccess::Anywhere,
             limits: Limits::default(),
         };
         parse_scene_with(&text, "m.toml", &options)
@@ -1155,6 +1178,35 @@ mod tests {
             matches!(error.kind, SceneErrorKind::UnknownChoice { .. }),
             "{error}"
         );
+    }
+
+    #[test]
+    fn a_confined_scene_may_not_name_a_mesh_outside_its_root() {
+        let top = tempfile::tempdir().unwrap();
+        let root = top.path().join("root");
+        std::fs::create_dir(&root).unwrap();
+        let triangle = "v 0 0 0\nv 1 0 0\nv 0 1 0\nf 1 2 3\n";
+        std::fs::write(root.join("inside.obj"), triangle).unwrap();
+        std::fs::write(top.path().join("outside.obj"), triangle).unwrap();
+        let scene = |file: &str| {
+            format!(
+                "[camera]\nposition = [0.0, 0.0, 5.0]\nlook_at = [0.0, 0.0, 0.0]\n\
+                 [[objects]]\ntype = \"mesh\"\nfile = \"{file}\"\n"
+            )
+        };
+        let options = SceneOptions::confined(&root, &root);
+        assert!(parse_scene_with(&scene("inside.obj"), "s.toml", &options).is_ok());
+        for escape in [
+            "../outside.obj",
+            &top.path().join("outside.obj").display().to_string(),
+        ] {
+            let error = parse_scene_with(&scene(escape), "s.toml", &options).unwrap_err();
+            assert_eq!(error.key, "objects[0].file");
+            assert!(error.to_string().contains("refused"), "{error}");
+        }
+        // Without confinement the same file is read.
+        let open = SceneOptions::from_files(&root);
+        assert!(parse_scene_with(&scene("../outside.obj"), "s.toml", &open).is_ok());
     }
 
     #[test]
