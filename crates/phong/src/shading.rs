@@ -151,8 +151,9 @@ pub fn light_terms(
     }
     let arriving = incidence.attenuation * shadow * incidence.cone * incidence.intensity;
     let diffuse = arriving * material.kd * lambert(n, l);
+    // With ks = 0 the term is 0 whatever spec is, so the power is not computed.
     let specular = match material.illumination {
-        Illumination::Full => {
+        Illumination::Full if material.ks != Color::ZERO => {
             arriving * material.ks * model.specular(n, l, frame.v_specular, material.ns)
         }
         _ => Color::ZERO,
