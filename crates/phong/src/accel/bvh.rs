@@ -216,9 +216,11 @@ struct Visit {
 }
 
 /// The traversal stack: a fixed array for the usual depths, a vector beyond (never needed by
-/// trees of ordinary depth, but a deep tree must not lose hits).
+/// trees of ordinary depth, but a deep tree must not lose hits). The fixed part is zeroed for
+/// every ray, so it is kept small (24 entries, 288 bytes; deeper traversals spill, correctly);
+/// 48 cost 6 % of a "spheres" render in `memset` alone.
 struct Stack {
-    fixed: [Visit; 48],
+    fixed: [Visit; 24],
     len: usize,
     spill: Vec<Visit>,
 }
@@ -227,7 +229,7 @@ impl Stack {
     #[inline(always)]
     fn new() -> Self {
         Self {
-            fixed: [Visit::default(); 48],
+            fixed: [Visit::default(); 24],
             len: 0,
             spill: Vec::new(),
         }
