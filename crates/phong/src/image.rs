@@ -81,17 +81,19 @@ impl Framebuffer {
         self.encoded[3 * i..3 * i + 3].copy_from_slice(&encoded);
     }
 
-    /// The rows of both buffers, for filling them in parallel.
-    pub(crate) fn rows_mut(
+    /// Bands of `rows` rows of both buffers (the last band may be shorter), for filling them
+    /// in parallel.
+    pub(crate) fn bands_mut(
         &mut self,
+        rows: u32,
     ) -> (
-        std::slice::ChunksExactMut<'_, [f32; 3]>,
-        std::slice::ChunksExactMut<'_, u8>,
+        std::slice::ChunksMut<'_, [f32; 3]>,
+        std::slice::ChunksMut<'_, u8>,
     ) {
-        let width = self.width as usize;
+        let band = self.width.max(1) as usize * rows.max(1) as usize;
         (
-            self.linear.chunks_exact_mut(width.max(1)),
-            self.encoded.chunks_exact_mut(3 * width.max(1)),
+            self.linear.chunks_mut(band),
+            self.encoded.chunks_mut(3 * band),
         )
     }
 

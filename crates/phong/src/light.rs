@@ -93,6 +93,11 @@ impl Attenuation {
     ///
     /// With all three coefficients zero the denominator is 0 and `f = min(1, ∞) = 1`.
     pub fn factor(&self, d: f64) -> f64 {
+        // The default `[1, 0, 0]` gives exactly 1 at any finite distance; most lights have
+        // it, and a division per light and point is worth skipping.
+        if *self == Self::default() {
+            return 1.0;
+        }
         let denominator = self.constant + self.linear * d + self.quadratic * d * d;
         (1.0 / denominator).min(1.0)
     }

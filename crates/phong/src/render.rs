@@ -9,12 +9,13 @@
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::color::Color;
+use crate::cull::{Frustum, LightSource, ShadowVolume};
 use crate::geometry::{MeshShading, Shape};
 use crate::image::Framebuffer;
 use crate::light::{Incidence, Light};
 use crate::material::Material;
-use crate::math::{Interval, Ray, Vec3};
-use crate::scene::{Intersection, NamedMaterial, Scene};
+use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::scene::{Candidates, Intersection, NamedMaterial, Scene};
 use crate::shading::{LightTerms, SurfaceFrame, Terms, Viewer, light_terms, reflect};
 
 /// How many rays of each kind a render cast.
@@ -58,6 +59,8 @@ pub struct RenderControl<'a> {
 
 /// Renders the scene with its own settings.
 ///
+/// The image is made in square tiles (see [`render_tile`]), bands of tiles in parallel.
+///
 /// # Errors
 /// [`Cancelled`] when `control.cancel` was set during the render.
 pub fn render(
@@ -65,9 +68,11 @@ pub fn render(
     control: RenderControl<'_>,
 ) -> Result<(Framebuffer, RenderStats), Cancelled> {
     let settings = &scene.settings;
-    let mut framebuffer = Framebuffer::new(settings.width, settings.height);
+    let (width, height) = (settings.width, settings.height);
+    let side = tile_side(settings.samples);
+    let mut framebuffer = Framebuffer::new(width, height);
     let rows_done = AtomicU64::new(0);
-    let render_row = |y: u32, row: &mut [[f32; 3]], encoded: &mut [u8]| -> Option<RenderStats> {
+    let render_band = |band: u32, linear: &mut [[f32; 3]], encoded: &mut [u8]| {
         if control
             .cancel
             .is_some_and(|flag| flag.load(Ordering::Relaxed))
@@ -75,85 +80,228 @@ pub fn render(
             return None;
         }
         let mut stats = RenderStats::default();
-        for (x, (linear, bytes)) in row.iter_mut().zip(encoded.chunks_exact_mut(3)).enumerate() {
-            let color = render_pixel(scene, x as u32, y, &mut stats);
-            *linear = [color.x as f32, color.y as f32, color.z as f32];
-            bytes.copy_from_slice(&settings.encoding.encode_color(color));
+        let mut scratch = Vec::new();
+        let y0 = band * side;
+        let rows = side.min(height - y0);
+        for x0 in (0..width).step_by(side as usize) {
+            let tile = Tile {
+                x0,
+                y0,
+                width: side.min(width - x0),
+                height: rows,
+            };
+            render_tile(scene, &tile, &mut scratch, &mut stats, |x, y, color| {
+                let i = ((y - y0) * width + x) as usize;
+                linear[i] = [color.x as f32, color.y as f32, color.z as f32];
+                encoded[3 * i..3 * i + 3].copy_from_slice(&settings.encoding.encode_color(color));
+            });
         }
-        let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;
+        let done = rows_done.fetch_add(u64::from(rows), Ordering::Relaxed) + u64::from(rows);
         if let Some(progress) = control.progress {
             progress(done as u32);
         }
         Some(stats)
     };
-    let (linear_rows, encoded_rows) = framebuffer.rows_mut();
-    let row_stats = for_each_row(linear_rows, encoded_rows, &render_row);
+    let (linear_bands, encoded_bands) = framebuffer.bands_mut(side);
+    let band_stats = for_each_band(linear_bands, encoded_bands, &render_band);
     let mut total = RenderStats::default();
-    for stats in row_stats {
+    for stats in band_stats {
         total.add(&stats.ok_or(Cancelled)?);
     }
     Ok((framebuffer, total))
 }
 
-/// Runs `render_row` on every row, in parallel when the `parallel` feature is on.
+/// The side of the square tiles: 8 pixels, smaller when the pixels take many samples, so
+/// that a tile's primary hits (kept until it is shaded) stay few.
+fn tile_side(samples: u32) -> u32 {
+    const MAX_RAYS_PER_TILE: u32 = 4096;
+    let mut side = 8;
+    while side > 1 && side * side * samples.max(1) > MAX_RAYS_PER_TILE {
+        side /= 2;
+    }
+    side
+}
+
+/// Runs `render_band` on every band of rows, in parallel when the `parallel` feature is on.
 #[cfg(feature = "parallel")]
-fn for_each_row<'a, F>(
-    linear_rows: std::slice::ChunksExactMut<'a, [f32; 3]>,
-    encoded_rows: std::slice::ChunksExactMut<'a, u8>,
-    render_row: &F,
+fn for_each_band<'a, F>(
+    linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
+    encoded_bands: std::slice::ChunksMut<'a, u8>,
+    render_band: &F,
 ) -> Vec<Option<RenderStats>>
 where
     F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats> + Sync,
 {
     use rayon::prelude::*;
-    let rows: Vec<_> = linear_rows.zip(encoded_rows).collect();
-    rows.into_par_iter()
+    let bands: Vec<_> = linear_bands.zip(encoded_bands).collect();
+    bands
+        .into_par_iter()
         .enumerate()
-        .map(|(y, (linear, encoded))| render_row(y as u32, linear, encoded))
+        .map(|(band, (linear, encoded))| render_band(band as u32, linear, encoded))
         .collect()
 }
 
-/// Runs `render_row` on every row, one after the other.
+/// Runs `render_band` on every band of rows, one after the other.
 #[cfg(not(feature = "parallel"))]
-fn for_each_row<'a, F>(
-    linear_rows: std::slice::ChunksExactMut<'a, [f32; 3]>,
-    encoded_rows: std::slice::ChunksExactMut<'a, u8>,
-    render_row: &F,
+fn for_each_band<'a, F>(
+    linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
+    encoded_bands: std::slice::ChunksMut<'a, u8>,
+    render_band: &F,
 ) -> Vec<Option<RenderStats>>
 where
     F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats>,
 {
-    linear_rows
-        .zip(encoded_rows)
+    linear_bands
+        .zip(encoded_bands)
         .enumerate()
-        .map(|(y, (linear, encoded))| render_row(y as u32, linear, encoded))
+        .map(|(band, (linear, encoded))| render_band(band as u32, linear, encoded))
+        .collect()
+}
+
+/// A rectangle of pixels rendered together.
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Tile {
+    /// The left column.
+    pub x0: u32,
+    /// The top row.
+    pub y0: u32,
+    /// Columns.
+    pub width: u32,
+    /// Rows.
+    pub height: u32,
+}
+
+impl Tile {
+    fn pixels(&self) -> impl Iterator<Item = (u32, u32)> + use<> {
+        let (x0, width) = (self.x0, self.width);
+        (self.y0..self.y0 + self.height).flat_map(move |y| (x0..x0 + width).map(move |x| (x, y)))
+    }
+
+    /// The volume the tile's primary rays pass through. Every sample of pixel `(x, y)` lies in
+    /// `[x, x + 1) × [y, y + 1)`, so the tile's rectangle holds them all.
+    fn frustum(&self, scene: &Scene) -> Frustum {
+        let settings = &scene.settings;
+        Frustum::of_pixels(
+            &scene.camera,
+            (f64::from(self.x0), f64::from(self.y0)),
+            (
+                f64::from(self.x0 + self.width),
+                f64::from(self.y0 + self.height),
+            ),
+            (settings.width, settings.height),
+            scene.cull_margin(),
+        )
+    }
+}
+
+/// A primary ray of a tile and what it hit.
+type PrimaryHit = (Ray, Option<Intersection>);
+
+/// Renders the pixels of `tile`, handing each one's value to `emit(x, y, value)`.
+///
+/// Two passes. First every primary ray of the tile is traced, testing only the objects the
+/// tile's frustum may meet. Then, knowing the box of the points the tile sees, the objects
+/// that may block each light there are found once for the tile, and every hit is shaded
+/// testing only those. The culling is conservative, so each pixel is exactly what
+/// [`trace`] would give its rays one by one. `scratch` is reused from tile to tile.
+pub fn render_tile(
+    scene: &Scene,
+    tile: &Tile,
+    scratch: &mut Vec<PrimaryHit>,
+    stats: &mut RenderStats,
+    mut emit: impl FnMut(u32, u32, Color),
+) {
+    let settings = &scene.settings;
+    let samples = settings.samples.max(1);
+    let visible = scene.candidates_in_frustum(&tile.frustum(scene));
+    scratch.clear();
+    let mut seen = Aabb::EMPTY;
+    for (x, y) in tile.pixels() {
+        for sample in 0..samples {
+            let ray = primary_ray(scene, x, y, sample);
+            stats.primary_rays += 1;
+            let hit = scene.closest_hit_among(&ray, Interval::POSITIVE, &visible);
+            if let Some(hit) = &hit {
+                seen = seen.including(ray.at(hit.t));
+            }
+            scratch.push((ray, hit));
+        }
+    }
+    let blockers = shadow_candidates(scene, &seen);
+    let mut traced = scratch.iter();
+    let mut value = |stats: &mut RenderStats| match traced.next() {
+        Some((ray, Some(hit))) => shade_among(scene, ray, hit, 0, stats, &blockers).total(),
+        _ => settings.background,
+    };
+    for (x, y) in tile.pixels() {
+        if samples == 1 {
+            emit(x, y, value(stats));
+        } else {
+            let mut sum = Color::ZERO;
+            for _ in 0..samples {
+                sum += value(stats);
+            }
+            emit(x, y, sum / f64::from(samples));
+        }
+    }
+}
+
+/// Primary ray `sample` of pixel `(x, y)`: through the pixel's centre, then the pattern of
+/// [`sample_offset`].
+fn primary_ray(scene: &Scene, x: u32, y: u32, sample: u32) -> Ray {
+    let settings = &scene.settings;
+    if sample == 0 {
+        return scene
+            .camera
+            .pixel_center_ray(x, y, settings.width, settings.height);
+    }
+    let (dx, dy) = sample_offset(sample);
+    scene.camera.ray_through(
+        f64::from(x) + dx,
+        f64::from(y) + dy,
+        settings.width,
+        settings.height,
+    )
+}
+
+/// For each light, the objects that may block it at the points of `seen`: those that meet
+/// the [`ShadowVolume`] from `seen` towards the light.
+fn shadow_candidates(scene: &Scene, seen: &Aabb) -> Vec<Candidates> {
+    // A shadow ray starts `ray_offset` off its point and ends within `2·ray_offset` of the
+    // light (see `is_blocked`); twice that covers both, with the rounding margin on top.
+    let slack = 4.0 * scene.ray_offset() + scene.cull_margin();
+    scene
+        .lights
+        .iter()
+        .map(|light| {
+            if seen.is_empty() || !(scene.settings.shadows && light.casts_shadows()) {
+                return Candidates::Only(Vec::new());
+            }
+            let source = match light {
+                Light::Directional(sun) => LightSource::Towards(-sun.direction),
+                Light::Point(point) => LightSource::At(point.position),
+                Light::Spot(spot) => LightSource::At(spot.position),
+            };
+            scene.candidates_in_shadow_volume(&ShadowVolume::towards(seen, source, slack))
+        })
         .collect()
 }
 
 /// The linear, unclamped value of pixel `(x, y)`: the mean of its primary rays' intensities.
+///
+/// The pixel is rendered as a tile of its own, so the value is the one [`render`] gives it.
 pub fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Color {
-    let settings = &scene.settings;
-    let samples = settings.samples.max(1);
-    if samples == 1 {
-        let ray = scene
-            .camera
-            .pixel_center_ray(x, y, settings.width, settings.height);
-        stats.primary_rays += 1;
-        return trace(scene, &ray, 0, stats);
-    }
-    let mut sum = Color::ZERO;
-    for sample in 0..samples {
-        let (dx, dy) = sample_offset(sample);
-        let ray = scene.camera.ray_through(
-            f64::from(x) + dx,
-            f64::from(y) + dy,
-            settings.width,
-            settings.height,
-        );
-        stats.primary_rays += 1;
-        sum += trace(scene, &ray, 0, stats);
-    }
-    sum / f64::from(samples)
+    let tile = Tile {
+        x0: x,
+        y0: y,
+        width: 1,
+        height: 1,
+    };
+    let mut value = Color::ZERO;
+    render_tile(scene, &tile, &mut Vec::new(), stats, |_, _, color| {
+        value = color;
+    });
+    value
 }
 
 /// Where sample `i` of a pixel falls, as an offset from its top-left corner in `[0, 1)²`.
@@ -309,6 +457,19 @@ pub fn shade(
     depth: u32,
     stats: &mut RenderStats,
 ) -> Terms {
+    shade_among(scene, ray, hit, depth, stats, &[])
+}
+
+/// [`shade`], testing for each light `l` only the objects in `blockers[l]` (which must hold
+/// every object that can block it here); an empty `blockers` means all objects.
+fn shade_among(
+    scene: &Scene,
+    ray: &Ray,
+    hit: &Intersection,
+    depth: u32,
+    stats: &mut RenderStats,
+    blockers: &[Candidates],
+) -> Terms {
     let settings = &scene.settings;
     let surface = surface_point(scene, ray, hit);
     let material = &surface.material;
@@ -319,8 +480,12 @@ pub fn shade(
             Viewer::Infinite => scene.far_viewer_direction(),
         },
     };
+    // A shadow ray leaves a plane on the light's side (`N·L > 0`, and it starts off the
+    // surface on that side), so it cannot meet that plane again: no need to test it.
+    let own_plane =
+        matches!(scene.objects[hit.object].shape, Shape::Plane(_)).then_some(hit.object as u32);
     let mut terms = Terms::unlit(material, scene.ambient);
-    for light in &scene.lights {
+    for (index, light) in scene.lights.iter().enumerate() {
         let Some(incidence) = light.incidence(surface.point) else {
             continue;
         };
@@ -336,7 +501,16 @@ pub fn shade(
         }
         if settings.shadows && light.casts_shadows() {
             stats.shadow_rays += 1;
-            if is_blocked(scene, &surface, &incidence, light.position()) {
+            let candidates = blockers.get(index).unwrap_or(&Candidates::All);
+            let blocked = is_blocked_among(
+                scene,
+                &surface,
+                &incidence,
+                light.position(),
+                candidates,
+                own_plane,
+            );
+            if blocked {
                 continue;
             }
         }
@@ -394,10 +568,35 @@ pub fn is_blocked(
     incidence: &Incidence,
     light_position: Option<Vec3>,
 ) -> bool {
+    is_blocked_among(
+        scene,
+        surface,
+        incidence,
+        light_position,
+        &Candidates::All,
+        None,
+    )
+}
+
+/// [`is_blocked`], testing only `candidates` (which must hold every object that can block
+/// the segment) other than `except` (an object known not to block it).
+fn is_blocked_among(
+    scene: &Scene,
+    surface: &SurfacePoint,
+    incidence: &Incidence,
+    light_position: Option<Vec3>,
+    candidates: &Candidates,
+    except: Option<u32>,
+) -> bool {
+    if let Candidates::Only(objects) = candidates
+        && objects.iter().all(|&object| Some(object) == except)
+    {
+        return false;
+    }
     let shadow_ray = spawn_ray(scene, surface, incidence.to_light);
     let t_max = match light_position {
         Some(position) => (position - shadow_ray.origin).length() - scene.ray_offset(),
         None => f64::INFINITY,
     };
-    t_max > 0.0 && scene.occluded(&shadow_ray, t_max)
+    t_max > 0.0 && scene.occluded_among(&shadow_ray, t_max, candidates, except)
 }

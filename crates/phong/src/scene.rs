@@ -10,7 +10,8 @@ use std::sync::Arc;
 use crate::accel::Bvh;
 use crate::camera::Camera;
 use crate::color::{Color, Encoding};
-use crate::geometry::Shape;
+use crate::cull::{BoundingSphere, Frustum, ShadowVolume};
+use crate::geometry::{Plane, Shape};
 use crate::light::Light;
 use crate::material::Material;
 use crate::math::{Aabb, Interval, Ray, Vec3};
@@ -147,6 +148,30 @@ struct SceneAccel {
     /// BVH primitive `i` is object `bounded[i]`.
     bounded: Vec<u32>,
     unbounded: Vec<u32>,
+    /// What tile culling tests, in object order; `None` in a scene of many objects, where
+    /// the BVH culls better than a list does.
+    culling: Option<Vec<(u32, CullBound)>>,
+    /// Slack of the culling tests for rounding: `1e-9` of the scene's size.
+    cull_margin: f64,
+}
+
+/// Culling keeps a list only for scenes with at most this many bounded objects.
+const MAX_CULLED_OBJECTS: usize = 64;
+
+/// How culling sees an object.
+#[derive(Clone, Debug, PartialEq)]
+enum CullBound {
+    Sphere(BoundingSphere),
+    Plane(Plane),
+}
+
+/// The objects a bundle of rays may meet, as culling found them.
+#[derive(Clone, Debug, PartialEq)]
+pub enum Candidates {
+    /// Any object: ask the BVH.
+    All,
+    /// Only these objects (indices into [`Scene::objects`], ascending).
+    Only(Vec<u32>),
 }
 
 /// The closest surface a ray met: which object, where along the ray, and where on it.
@@ -224,6 +249,25 @@ impl Limits {
     }
 }
 
+/// Every object as culling sees it, in object order.
+fn culling_bounds(objects: &[Object]) -> Vec<(u32, CullBound)> {
+    objects
+        .iter()
+        .enumerate()
+        .map(|(index, object)| {
+            let bound = match &object.shape {
+                Shape::Sphere(sphere) => CullBound::Sphere(BoundingSphere {
+                    center: sphere.center,
+                    radius: sphere.radius,
+                }),
+                Shape::Plane(plane) => CullBound::Plane(plane.clone()),
+                Shape::Mesh(mesh) => CullBound::Sphere(BoundingSphere::around(&mesh.bounds())),
+            };
+            (index as u32, bound)
+        })
+        .collect()
+}
+
 impl Scene {
     /// Assembles a scene and builds its acceleration structure. The parts must already be
     /// valid (the scene-file reader checks them): every object's material index is in range.
@@ -249,6 +293,7 @@ impl Scene {
             }
         }
         let (bvh, order) = Bvh::build(&boxes);
+        let culling = (bounded.len() <= MAX_CULLED_OBJECTS).then(|| culling_bounds(&objects));
         let bounded = order.iter().map(|&i| bounded[i as usize]).collect();
         let mut scene = Self {
             settings,
@@ -261,11 +306,15 @@ impl Scene {
                 bvh,
                 bounded,
                 unbounded,
+                culling,
+                cull_margin: 0.0,
             },
             ray_offset: 0.0,
             warnings: Vec::new(),
         };
-        scene.ray_offset = 1e-6 * scene.size();
+        let size = scene.size();
+        scene.ray_offset = 1e-6 * size;
+        scene.accel.cull_margin = 1e-9 * size;
         scene
     }
 
@@ -308,19 +357,26 @@ impl Scene {
         &self.materials[self.objects[object].material].material
     }
 
-    /// The closest object `ray` meets with `t` strictly inside `interval`.
+    /// The closest object `ray` meets with `t` strictly inside `interval`; of objects met at
+    /// the very same `t` (coincident surfaces), the first in the scene.
     pub fn closest_hit(&self, ray: &Ray, interval: Interval) -> Option<Intersection> {
         let mut closest: Option<Intersection> = None;
         let mut range = interval;
+        // The search goes on up to just past the closest `t`, so that an object met at the
+        // same `t` is still seen, and the tie goes to the lower index whatever the BVH's
+        // order: the same answer as the object-order loops below.
         let mut consider = |object: u32, range: Interval| {
             let hit = self.objects[object as usize].shape.intersect(ray, range)?;
+            if closest.is_some_and(|best| best.t == hit.t && best.object < object as usize) {
+                return None;
+            }
             closest = Some(Intersection {
                 t: hit.t,
                 object: object as usize,
                 primitive: hit.primitive,
                 barycentric: hit.barycentric,
             });
-            Some(hit.t)
+            Some(hit.t.next_up())
         };
         for &object in &self.accel.unbounded {
             if let Some(t) = consider(object, range) {
@@ -360,6 +416,85 @@ impl Scene {
                 .accel
                 .bvh
                 .any_hit(ray, range, |i, _| occludes(self.accel.bounded[i]))
+    }
+
+    /// The objects whose bounds meet `frustum`: the only ones its rays need test.
+    pub fn candidates_in_frustum(&self, frustum: &Frustum) -> Candidates {
+        self.candidates(|bound| match bound {
+            CullBound::Sphere(sphere) => frustum.may_meet(sphere),
+            CullBound::Plane(_) => true,
+        })
+    }
+
+    /// The objects whose bounds meet `volume`: the only ones that can block its shadow rays.
+    pub fn candidates_in_shadow_volume(&self, volume: &ShadowVolume) -> Candidates {
+        self.candidates(|bound| match bound {
+            CullBound::Sphere(sphere) => volume.may_meet(sphere),
+            CullBound::Plane(plane) => volume.may_meet_plane(plane),
+        })
+    }
+
+    fn candidates(&self, may_meet: impl Fn(&CullBound) -> bool) -> Candidates {
+        match &self.accel.culling {
+            Some(bounds) => Candidates::Only(
+                bounds
+                    .iter()
+                    .filter(|(_, bound)| may_meet(bound))
+                    .map(|&(object, _)| object)
+                    .collect(),
+            ),
+            None => Candidates::All,
+        }
+    }
+
+    /// How much the culling volumes are widened for rounding: `1e-9` of the scene's size.
+    pub fn cull_margin(&self) -> f64 {
+        self.accel.cull_margin
+    }
+
+    /// [`Scene::closest_hit`] among `candidates` only (which must hold every object the ray
+    /// can meet). The same answer, ties included.
+    pub fn closest_hit_among(
+        &self,
+        ray: &Ray,
+        interval: Interval,
+        candidates: &Candidates,
+    ) -> Option<Intersection> {
+        let Candidates::Only(objects) = candidates else {
+            return self.closest_hit(ray, interval);
+        };
+        let mut closest = None;
+        let mut range = interval;
+        for &object in objects {
+            if let Some(hit) = self.objects[object as usize].shape.intersect(ray, range) {
+                range.max = hit.t;
+                closest = Some(Intersection {
+                    t: hit.t,
+                    object: object as usize,
+                    primitive: hit.primitive,
+                    barycentric: hit.barycentric,
+                });
+            }
+        }
+        closest
+    }
+
+    /// [`Scene::occluded`] among `candidates` only (which must hold every object the ray can
+    /// meet), leaving out `except`, an object the caller knows the ray cannot meet.
+    pub fn occluded_among(
+        &self,
+        ray: &Ray,
+        t_max: f64,
+        candidates: &Candidates,
+        except: Option<u32>,
+    ) -> bool {
+        let Candidates::Only(objects) = candidates else {
+            return self.occluded(ray, t_max);
+        };
+        let range = Interval::new(0.0, t_max);
+        objects.iter().any(|&object| {
+            Some(object) != except && self.objects[object as usize].shape.occludes(ray, range)
+        })
     }
 
     /// The size of the scene: the diagonal of the box around its finite geometry, the camera

@@ -12,7 +12,7 @@ use phong::image::Framebuffer;
 use phong::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use phong::material::{Illumination, Material};
 use phong::math::{Interval, Vec3};
-use phong::render::{RenderControl, render};
+use phong::render::{RenderControl, RenderStats, render, sample_offset, trace};
 use phong::scene::{NamedMaterial, Object, RenderSettings, Scene};
 use phong::shading::{
     SpecularModel, Viewer, blinn_phong_specular, lambert, phong_specular, reflect,
@@ -286,6 +286,54 @@ proptest! {
                         "pixel ({x}, {y}) = {pixel:?} above {bound:?}"
                     );
                 }
+            }
+        }
+    }
+
+    #[test]
+    fn culling_changes_no_pixel(
+        scene in random_scene(true),
+        width in 1..=40u32,
+        height in 1..=30u32,
+        samples in 1..=3u32,
+        spheres in prop::collection::vec((point_in(3.0), 0.05..0.6f64), 0..12),
+    ) {
+        // The tile renderer tests only the objects each tile's frustum and shadow volumes
+        // may meet; tracing every ray on its own through the whole scene (BVH and all) must
+        // give the very same value, bit for bit. Images of several tiles, small spheres
+        // among the random objects so that culling has something to drop.
+        let mut objects = scene.objects.clone();
+        objects.extend(spheres.into_iter().map(|(center, radius)| Object {
+            shape: Shape::Sphere(Sphere { center, radius }),
+            material: 0,
+        }));
+        let settings = RenderSettings { width, height, samples, ..scene.settings.clone() };
+        let scene = Scene::new(
+            settings,
+            scene.camera.clone(),
+            scene.ambient,
+            scene.lights.clone(),
+            scene.materials.clone(),
+            objects,
+        );
+        let image = render_scene(&scene);
+        let mut stats = RenderStats::default();
+        for y in 0..height {
+            for x in 0..width {
+                let mut ray_value = |(dx, dy): (f64, f64)| {
+                    let ray = scene.camera.ray_through(
+                        f64::from(x) + dx, f64::from(y) + dy, width, height,
+                    );
+                    trace(&scene, &ray, 0, &mut stats)
+                };
+                let expected = if samples == 1 {
+                    ray_value((0.5, 0.5))
+                } else {
+                    (0..samples).map(|i| ray_value(sample_offset(i))).sum::<Color>()
+                        / f64::from(samples)
+                };
+                let expected = [expected.x as f32, expected.y as f32, expected.z as f32];
+                prop_assert_eq!(image.linear(x, y), expected, "pixel ({}, {})", x, y);
             }
         }
     }
