@@ -3,8 +3,10 @@
 //! For each pixel the camera makes one primary ray (or `samples` of them, always in the same
 //! pattern); [`trace`] finds what the ray sees and [`shade`] evaluates the illumination
 //! equation there, casting one shadow ray per light and, for mirrors, one mirror ray per
-//! bounce. Rows are independent, so they run on every core with the `parallel` feature, and
-//! the image is bit-identical whatever the number of threads.
+//! bounce. The image is made in small tiles ([`render_tile`]), so that culling can leave each
+//! tile only the few objects its rays may meet (see [`crate::cull`]). Tiles are independent,
+//! so bands of them run on every core with the `parallel` feature, and the image is
+//! bit-identical whatever the number of threads.
 
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
@@ -50,9 +52,9 @@ pub struct Cancelled;
 /// Hooks into a running render: progress reports and cancellation. Both are optional.
 #[derive(Default, Clone, Copy)]
 pub struct RenderControl<'a> {
-    /// Called after each finished row with the number of rows finished so far.
+    /// Called after each finished band of rows with the number of rows finished so far.
     pub progress: Option<&'a (dyn Fn(u32) + Sync)>,
-    /// When it becomes true, the remaining rows are skipped and the render returns
+    /// When it becomes true, the remaining bands are skipped and the render returns
     /// [`Cancelled`].
     pub cancel: Option<&'a AtomicBool>,
 }
