@@ -28,7 +28,7 @@ impl BoundingSphere {
     /// The sphere through the corners of `aabb`.
     pub fn around(aabb: &Aabb) -> Self {
         Self {
-            center: 0.5 * (aabb.min + aabb.max),
+            center: midpoint(aabb),
             radius: 0.5 * aabb.diagonal_length(),
         }
     }
@@ -80,10 +80,11 @@ impl Frustum {
         Self { sides, margin }
     }
 
-    /// Whether some ray of the frustum may meet the sphere.
+    /// Whether some ray of the frustum may meet the sphere. Written as "not surely outside",
+    /// so that a NaN from overflowing coordinates keeps the sphere.
     pub fn may_meet(&self, sphere: &BoundingSphere) -> bool {
-        self.sides.iter().all(|(point, inward)| {
-            inward.dot(sphere.center - *point) >= -(sphere.radius + self.margin)
+        !self.sides.iter().any(|(point, inward)| {
+            inward.dot(sphere.center - *point) < -(sphere.radius + self.margin)
         })
     }
 }
@@ -109,7 +110,7 @@ impl ShadowVolume {
     /// in direction `to_light` for a light without a position. `slack` widens it: by how far
     /// a shadow ray's start and end may lie off the ideal segment, plus rounding.
     pub fn towards(points: &Aabb, light: LightSource, slack: f64) -> Self {
-        let start = 0.5 * (points.min + points.max);
+        let start = midpoint(points);
         let radius = 0.5 * points.diagonal_length() + slack;
         let (axis, length) = match light {
             LightSource::At(position) => {
@@ -132,7 +133,9 @@ impl ShadowVolume {
             .dot(self.axis)
             .clamp(0.0, self.length);
         let nearest_on_axis = self.start + along * self.axis;
-        (sphere.center - nearest_on_axis).length() <= sphere.radius + self.radius
+        let gap = (sphere.center - nearest_on_axis).length() - (sphere.radius + self.radius);
+        // "Not surely apart", so that a NaN from overflowing coordinates keeps the sphere.
+        gap <= 0.0 || gap.is_nan()
     }
 
     /// Whether some shadow ray of the volume may meet the plane: unless the whole capsule
@@ -149,6 +152,11 @@ impl ShadowVolume {
             !(above && climb >= 0.0 || below && climb <= 0.0)
         }
     }
+}
+
+/// The centre of a box, without overflow for coordinates near `f64::MAX`.
+fn midpoint(aabb: &Aabb) -> Vec3 {
+    aabb.min + 0.5 * (aabb.max - aabb.min)
 }
 
 /// Where a light is, as the shadow volume needs it.

@@ -279,6 +279,10 @@ fn shadow_candidates(scene: &Scene, seen: &Aabb) -> Vec<Candidates> {
             if seen.is_empty() || !(scene.settings.shadows && light.casts_shadows()) {
                 return Candidates::Only(Vec::new());
             }
+            // Hits so far away that the box's size overflows: no volume to cull with.
+            if !seen.diagonal_length().is_finite() {
+                return Candidates::All;
+            }
             let source = match light {
                 Light::Directional(sun) => LightSource::Towards(-sun.direction),
                 Light::Point(point) => LightSource::At(point.position),
