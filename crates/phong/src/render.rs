@@ -174,9 +174,15 @@ pub struct Tile {
 }
 
 impl Tile {
-    fn pixels(&self) -> impl Iterator<Item = (u32, u32)> + use<> {
-        let (x0, width) = (self.x0, self.width);
-        (self.y0..self.y0 + self.height).flat_map(move |y| (x0..x0 + width).map(move |x| (x, y)))
+    /// Calls `visit(x, y)` for each pixel, row by row. (Two plain loops: a `flat_map`
+    /// iterator cost 4 % of a render in index arithmetic.)
+    #[inline(always)]
+    fn for_each_pixel(&self, mut visit: impl FnMut(u32, u32)) {
+        for y in self.y0..self.y0 + self.height {
+            for x in self.x0..self.x0 + self.width {
+                visit(x, y);
+            }
+        }
     }
 
     /// The volume the tile's primary rays pass through. Every sample of pixel `(x, y)` lies in
@@ -218,24 +224,24 @@ pub fn render_tile(
     let visible = scene.candidates_in_frustum(&tile.frustum(scene));
     scratch.clear();
     let mut seen = Aabb::EMPTY;
-    for (x, y) in tile.pixels() {
+    tile.for_each_pixel(|x, y| {
         for sample in 0..samples {
             let ray = primary_ray(scene, x, y, sample);
-            stats.primary_rays += 1;
             let hit = scene.closest_hit_among(&ray, Interval::POSITIVE, &visible);
             if let Some(hit) = &hit {
                 seen = seen.including(ray.at(hit.t));
             }
             scratch.push((ray, hit));
         }
-    }
+    });
+    stats.primary_rays += scratch.len() as u64;
     let blockers = shadow_candidates(scene, &seen);
     let mut traced = scratch.iter();
     let mut value = |stats: &mut RenderStats| match traced.next() {
         Some((ray, Some(hit))) => shade_among(scene, ray, hit, 0, stats, &blockers).total(),
         _ => settings.background,
     };
-    for (x, y) in tile.pixels() {
+    tile.for_each_pixel(|x, y| {
         if samples == 1 {
             emit(x, y, value(stats));
         } else {
@@ -245,7 +251,7 @@ pub fn render_tile(
             }
             emit(x, y, sum / f64::from(samples));
         }
-    }
+    });
 }
 
 /// Primary ray `sample` of pixel `(x, y)`: through the pixel's centre, then the pattern of
