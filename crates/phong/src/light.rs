@@ -190,7 +190,9 @@ impl SpotLight {
     pub fn cone(&self, to_light: Vec3) -> f64 {
         let cos_angle = (-to_light).dot(self.direction);
         if cos_angle >= self.cutoff_degrees.to_radians().cos() {
-            cos_angle.powf(self.exponent)
+            // −L·D ≤ 1 for unit vectors; capped at 1 so that rounding a few ulps above it
+            // cannot be amplified past 1 by a large exponent.
+            cos_angle.min(1.0).powf(self.exponent)
         } else {
             0.0
         }

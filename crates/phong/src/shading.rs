@@ -68,7 +68,13 @@ pub fn phong_specular(n: Vec3, l: Vec3, v: Vec3, ns: f64) -> f64 {
         return 0.0;
     }
     let v_dot_r = v.dot(reflect(l, n));
-    if v_dot_r > 0.0 { v_dot_r.powf(ns) } else { 0.0 }
+    // V·R ≤ 1 for unit vectors, but rounding can leave it a few ulps above 1, and a large
+    // ns amplifies that past 1 (ns = 1e16 turns 1 + 2e-15 into e^20): the base is capped at 1.
+    if v_dot_r > 0.0 {
+        v_dot_r.min(1.0).powf(ns)
+    } else {
+        0.0
+    }
 }
 
 /// The Blinn-Phong specular factor:
@@ -89,7 +95,12 @@ pub fn blinn_phong_specular(n: Vec3, l: Vec3, v: Vec3, ns: f64) -> f64 {
         return 0.0;
     };
     let n_dot_h = n.dot(h);
-    if n_dot_h > 0.0 { n_dot_h.powf(ns) } else { 0.0 }
+    // N·H ≤ 1 for unit vectors; capped at 1 against rounding, as in [`phong_specular`].
+    if n_dot_h > 0.0 {
+        n_dot_h.min(1.0).powf(ns)
+    } else {
+        0.0
+    }
 }
 
 /// The halfway vector `H = (L + V)/|L + V|`, or `None` when `L = −V`.
