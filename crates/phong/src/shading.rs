@@ -107,7 +107,17 @@ pub fn blinn_phong_specular(n: Vec3, l: Vec3, v: Vec3, ns: f64) -> f64 {
 pub fn halfway(l: Vec3, v: Vec3) -> Option<Vec3> {
     let sum = l + v;
     let length = sum.length();
-    (length > 0.0).then(|| sum / length)
+    if length > 1e-150 {
+        return Some(sum / length);
+    }
+    // L and V nearly opposite: the squares in |L + V| would fall into the subnormal range
+    // (or to 0), giving an H that is not unit length. Scaling the largest component to 1
+    // first keeps every square representable.
+    let largest = sum.abs().max_element();
+    (largest > 0.0).then(|| {
+        let scaled = sum / largest;
+        scaled / scaled.length()
+    })
 }
 
 impl SpecularModel {
