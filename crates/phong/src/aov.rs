@@ -257,7 +257,7 @@ pub fn render_aovs(scene: &Scene) -> Aovs {
 
 /// The `f32` value a term is stored as.
 fn to_f32(color: Color) -> [f32; 3] {
-    [color.x as f32, color.y as f32, color.z as f32]
+    crate::image::linear_f32(color)
 }
 
 /// `(((emission + ambient) + diffuse) + specular) + mirror`, in `f32`, from the `f32` terms.

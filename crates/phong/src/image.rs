@@ -6,6 +6,17 @@
 
 use std::io::{self, Cursor, Write};
 
+use crate::color::Color;
+
+/// The `f32` a framebuffer stores for a linear intensity: a value beyond the range of
+/// `f32` (about 3.4e38, reachable with huge but valid coefficients) saturates at `f32::MAX`
+/// instead of becoming infinite, so that PFM and EXR files hold only finite numbers.
+pub fn linear_f32(color: Color) -> [f32; 3] {
+    color
+        .to_array()
+        .map(|channel| channel.min(f64::from(f32::MAX)) as f32)
+}
+
 /// A rendered image: the linear value of every pixel, and its 8-bit encoding.
 #[derive(Clone, Debug, PartialEq)]
 pub struct Framebuffer {

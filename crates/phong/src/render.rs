@@ -77,7 +77,7 @@ pub fn render(
         let mut stats = RenderStats::default();
         for (x, (linear, bytes)) in row.iter_mut().zip(encoded.chunks_exact_mut(3)).enumerate() {
             let color = render_pixel(scene, x as u32, y, &mut stats);
-            *linear = [color.x as f32, color.y as f32, color.z as f32];
+            *linear = crate::image::linear_f32(color);
             bytes.copy_from_slice(&settings.encoding.encode_color(color));
         }
         let done = rows_done.fetch_add(1, Ordering::Relaxed) + 1;

@@ -175,11 +175,30 @@ pub fn light_terms(
     // With ks = 0 the term is 0 whatever spec is, so the power is not computed.
     let specular = match material.illumination {
         Illumination::Full if material.ks != Color::ZERO => {
-            arriving * material.ks * model.specular(n, l, frame.v_specular, material.ns)
+            let spec = model.specular(n, l, frame.v_specular, material.ns);
+            // spec = 0 (a gate failed) adds nothing. Skipping the product also keeps
+            // Il·ks = ∞ (huge but valid coefficients) from turning into ∞·0 = NaN.
+            if spec > 0.0 {
+                arriving * material.ks * spec
+            } else {
+                Color::ZERO
+            }
         }
         _ => Color::ZERO,
     };
-    LightTerms { diffuse, specular }
+    LightTerms {
+        diffuse: saturate(diffuse),
+        specular: saturate(specular),
+    }
+}
+
+/// `color` with every channel beyond the largest finite `f64` brought back to it.
+///
+/// Valid scenes may hold coefficients and intensities up to `f64::MAX`, whose products
+/// overflow. A term that saturates instead of becoming infinite can still be multiplied by a
+/// zero weight (a Gouraud corner, a zero `kr` channel) without giving `∞·0 = NaN`.
+pub fn saturate(color: Color) -> Color {
+    color.min(Color::splat(f64::MAX))
 }
 
 /// The terms of the equation at one point, kept apart so that each can be shown on its own.
@@ -221,9 +240,10 @@ impl Terms {
         self.specular += light.specular;
     }
 
-    /// `I = ke + ka·Ia + Σ(diffuse + specular) + kr·I_mirror`, unclamped.
+    /// `I = ke + ka·Ia + Σ(diffuse + specular) + kr·I_mirror`, unclamped but finite: a sum
+    /// beyond the largest finite `f64` saturates there (see [`saturate`]).
     pub fn total(&self) -> Color {
-        self.emission + self.ambient + self.diffuse + self.specular + self.mirror
+        saturate(self.emission + self.ambient + self.diffuse + self.specular + self.mirror)
     }
 }
 
