@@ -196,7 +196,8 @@ pub struct LightExplanation {
     /// `N·L`.
     #[serde(skip_serializing_if = "Option::is_none")]
     pub n_dot_l: Option<f64>,
-    /// The first gate: `N·L > 0` (the light is in front of the surface).
+    /// The first gate: `N·L > 0` (the light is in front of the surface; a positioned light
+    /// within the ray offset of the tangent plane counts as in it, see [`render::faces_light`]).
     #[serde(skip_serializing_if = "Option::is_none")]
     pub n_dot_l_passes: Option<bool>,
     /// The specular geometry.
@@ -524,7 +525,7 @@ pub fn explain_light(
     let geometry = specular_geometry(settings.model, frame, &incidence, material.ns);
     let unshadowed = match &surface.gouraud {
         Some(corners) => render::gouraud_light_terms(scene, ray, corners, material, light),
-        None if n_dot_l > 0.0 => {
+        None if render::faces_light(scene, frame.n, &incidence) => {
             shading::light_terms(material, frame, &incidence, 1.0, settings.model)
         }
         None => LightTerms::default(),
@@ -573,7 +574,7 @@ pub fn explain_light(
         attenuation: Some(incidence.attenuation),
         cone: Some(incidence.cone),
         n_dot_l: Some(n_dot_l),
-        n_dot_l_passes: Some(n_dot_l > 0.0),
+        n_dot_l_passes: Some(render::faces_light(scene, frame.n, &incidence)),
         specular_geometry: Some(geometry),
         shadow: Some(shadow),
         diffuse: triple(added.diffuse),

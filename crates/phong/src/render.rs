@@ -326,7 +326,7 @@ pub fn shade(
         };
         let unshadowed = match &surface.gouraud {
             Some(corners) => gouraud_light_terms(scene, ray, corners, material, light),
-            None if surface.normal.dot(incidence.to_light) > 0.0 => {
+            None if faces_light(scene, surface.normal, &incidence) => {
                 light_terms(material, &frame, &incidence, 1.0, settings.model)
             }
             None => continue,
@@ -351,6 +351,22 @@ pub fn shade(
     terms
 }
 
+/// Whether the light is in front of the surface, `N·L > 0`, where a light with a position
+/// that lies within the ray offset of the tangent plane (`d·(N·L) ≤ offset`) counts as lying
+/// in it: `N·L = 0`, and the light adds nothing.
+///
+/// For a light placed exactly on a surface, the `N·L` computed at a hit point is rounding
+/// noise of that point (about 1e-16), positive at some pixels and negative at others; Phong's
+/// specular term does not vanish as `N·L → 0⁺`, so the noise would light random pixels with
+/// a full highlight. The tolerance is the one the shadow rays already use: nearer the
+/// surface than the offset, the renderer cannot tell which side a point is on.
+pub fn faces_light(scene: &Scene, normal: Vec3, incidence: &Incidence) -> bool {
+    let n_dot_l = normal.dot(incidence.to_light);
+    let in_tangent_plane =
+        incidence.distance.is_finite() && incidence.distance * n_dot_l <= scene.ray_offset();
+    n_dot_l > 0.0 && !in_tangent_plane
+}
+
 /// Gouraud shading of one light: `f·c·Il·(kd·max(N·L, 0) + ks·spec)` evaluated at the three
 /// corners with their own `N`, `L` and `V`, then interpolated with the hit's barycentric
 /// weights. Shadows are not part of it: the caller tests them at the hit point.
@@ -371,6 +387,9 @@ pub fn gouraud_light_terms(
         let Some(incidence) = light.incidence(*position) else {
             continue;
         };
+        if !faces_light(scene, normal, &incidence) {
+            continue;
+        }
         let v_specular = match scene.settings.viewer {
             Viewer::Local => (ray.origin - *position).normalize_or_zero(),
             Viewer::Infinite => scene.far_viewer_direction(),
