@@ -1910,3 +1910,46 @@ material = "mirror"
     );
     check_pixels(&with_mesh, &render_scene(&with_mesh)).unwrap();
 }
+
+#[test]
+fn an_obj_file_with_zero_area_faces_loads_with_a_warning_that_counts_them() {
+    // Face 1 is a real triangle; face 2 repeats a corner, face 3 has three collinear
+    // corners (v1, v2, v4 on the x-axis), face 4 is a quad whose fan (v1, v3, v5),
+    // (v1, v5, v6) has one collinear triangle (v1, v5, v6, on the x-axis too). Three
+    // zero-area triangles in all; two triangles are kept.
+    let directory = tempfile::tempdir().unwrap();
+    let obj = "v 0 0 0\nv 1 0 0\nv 0 1 0\nv 2 0 0\nv 3 0 0\nv 4 0 0\n\
+               f 1 2 3\nf 1 1 2\nf 1 2 4\nf 1 3 5 6\n";
+    std::fs::write(directory.path().join("flat.obj"), obj).unwrap();
+    let scene_text = r#"
+[render]
+width = 4
+height = 4
+[camera]
+position = [0.3, 0.3, 5.0]
+look_at = [0.3, 0.3, 0.0]
+[[lights]]
+type = "directional"
+direction = [0.0, 0.0, -1.0]
+[[objects]]
+type = "mesh"
+file = "flat.obj"
+"#;
+    let path = directory.path().join("scene.toml");
+    std::fs::write(&path, scene_text).unwrap();
+    let scene = phong::io::scene_file::load_scene(&path).expect("a valid scene");
+    let Shape::Mesh(mesh) = &scene.objects[0].shape else {
+        panic!("the object is a mesh");
+    };
+    assert_eq!(mesh.triangle_count(), 2);
+    assert!(
+        scene
+            .warnings
+            .iter()
+            .any(|w| w.contains("skipped 3 degenerate (zero-area) triangles")),
+        "{:?}",
+        scene.warnings
+    );
+    let image = render_scene(&scene);
+    check_pixels(&scene, &image).unwrap();
+}
