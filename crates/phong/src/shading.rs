@@ -68,7 +68,13 @@ pub fn phong_specular(n: Vec3, l: Vec3, v: Vec3, ns: f64) -> f64 {
         return 0.0;
     }
     let v_dot_r = v.dot(reflect(l, n));
-    if v_dot_r > 0.0 { v_dot_r.powf(ns) } else { 0.0 }
+    // V·R ≤ 1 for unit vectors, but rounding can leave it a few ulps above 1, and a large
+    // ns amplifies that past 1 (ns = 1e16 turns 1 + 2e-15 into e^20): the base is capped at 1.
+    if v_dot_r > 0.0 {
+        v_dot_r.min(1.0).powf(ns)
+    } else {
+        0.0
+    }
 }
 
 /// The Blinn-Phong specular factor:
@@ -89,14 +95,29 @@ pub fn blinn_phong_specular(n: Vec3, l: Vec3, v: Vec3, ns: f64) -> f64 {
         return 0.0;
     };
     let n_dot_h = n.dot(h);
-    if n_dot_h > 0.0 { n_dot_h.powf(ns) } else { 0.0 }
+    // N·H ≤ 1 for unit vectors; capped at 1 against rounding, as in [`phong_specular`].
+    if n_dot_h > 0.0 {
+        n_dot_h.min(1.0).powf(ns)
+    } else {
+        0.0
+    }
 }
 
 /// The halfway vector `H = (L + V)/|L + V|`, or `None` when `L = −V`.
 pub fn halfway(l: Vec3, v: Vec3) -> Option<Vec3> {
     let sum = l + v;
     let length = sum.length();
-    (length > 0.0).then(|| sum / length)
+    if length > 1e-150 {
+        return Some(sum / length);
+    }
+    // L and V nearly opposite: the squares in |L + V| would fall into the subnormal range
+    // (or to 0), giving an H that is not unit length. Scaling the largest component to 1
+    // first keeps every square representable.
+    let largest = sum.abs().max_element();
+    (largest > 0.0).then(|| {
+        let scaled = sum / largest;
+        scaled / scaled.length()
+    })
 }
 
 impl SpecularModel {
@@ -154,11 +175,30 @@ pub fn light_terms(
     // With ks = 0 the term is 0 whatever spec is, so the power is not computed.
     let specular = match material.illumination {
         Illumination::Full if material.ks != Color::ZERO => {
-            arriving * material.ks * model.specular(n, l, frame.v_specular, material.ns)
+            let spec = model.specular(n, l, frame.v_specular, material.ns);
+            // spec = 0 (a gate failed) adds nothing. Skipping the product also keeps
+            // Il·ks = ∞ (huge but valid coefficients) from turning into ∞·0 = NaN.
+            if spec > 0.0 {
+                arriving * material.ks * spec
+            } else {
+                Color::ZERO
+            }
         }
         _ => Color::ZERO,
     };
-    LightTerms { diffuse, specular }
+    LightTerms {
+        diffuse: saturate(diffuse),
+        specular: saturate(specular),
+    }
+}
+
+/// `color` with every channel beyond the largest finite `f64` brought back to it.
+///
+/// Valid scenes may hold coefficients and intensities up to `f64::MAX`, whose products
+/// overflow. A term that saturates instead of becoming infinite can still be multiplied by a
+/// zero weight (a Gouraud corner, a zero `kr` channel) without giving `∞·0 = NaN`.
+pub fn saturate(color: Color) -> Color {
+    color.min(Color::splat(f64::MAX))
 }
 
 /// The terms of the equation at one point, kept apart so that each can be shown on its own.
@@ -200,9 +240,10 @@ impl Terms {
         self.specular += light.specular;
     }
 
-    /// `I = ke + ka·Ia + Σ(diffuse + specular) + kr·I_mirror`, unclamped.
+    /// `I = ke + ka·Ia + Σ(diffuse + specular) + kr·I_mirror`, unclamped but finite: a sum
+    /// beyond the largest finite `f64` saturates there (see [`saturate`]).
     pub fn total(&self) -> Color {
-        self.emission + self.ambient + self.diffuse + self.specular + self.mirror
+        saturate(self.emission + self.ambient + self.diffuse + self.specular + self.mirror)
     }
 }
 
