@@ -1,12 +1,15 @@
 //! A four-wide BVH built with the binned surface area heuristic.
 //!
 //! The builder works on `f32` boxes (a mesh's corners are `f32`, so its triangle boxes are
-//! exact; other boxes are rounded outwards) and makes a binary tree: each node is split where
-//! the binned SAH is cheapest, and the bins also give both children's bounds and centroid
-//! bounds, so each node costs one binning pass and one partition pass. Large subtrees are
-//! built in parallel. The binary tree is then collapsed into nodes of four children whose
-//! boxes are stored axis by axis (`min[axis][child]`), so that one ray is tested against the
-//! four boxes together in straight-line `f32` code the compiler vectorises.
+//! exact; other boxes are rounded outwards), each kept next to its primitive's index so that
+//! the passes over a node read memory in order. It splits nodes in two where the binned SAH
+//! is cheapest, and the bins also give both children's bounds and centroid bounds, so each
+//! split costs one binning pass (parallel for large nodes) and one partition pass. The binary
+//! splits are collapsed into nodes of four children as they are made (no binary tree is
+//! stored), and large subtrees are built in parallel, each into a piece of its own that is
+//! joined to the others at the end. A node's four boxes are stored axis by axis
+//! (`min[axis][child]`), so that one ray is tested against the four boxes together in
+//! straight-line `f32` code the compiler vectorises.
 //!
 //! The far end of each slab test is widened by a few ulps (Ize, "Robust BVH Ray Traversal",
 //! JCGT 2013), so that no ray that meets a primitive can miss the boxes around it.
@@ -26,6 +29,9 @@ const MAX_DEPTH: usize = 64;
 /// Below this many primitives a subtree is built on the current thread.
 #[cfg(feature = "parallel")]
 const PARALLEL_THRESHOLD: usize = 4096;
+/// Above this many primitives a node's binning pass is split between threads.
+#[cfg(feature = "parallel")]
+const PARALLEL_BINNING: usize = 1 << 16;
 /// The cost of visiting a node relative to one primitive test, for the SAH. Measured with
 /// callgrind on icospheres: 2 and 3 give smaller trees (27 and 22 bytes per triangle instead
 /// of 35) but 9 % and 19 % more instructions per ray.
@@ -129,28 +135,6 @@ impl Node {
         child: [EMPTY_SLOT; 4],
         count: [0; 4],
     };
-}
-
-/// A node of the binary tree the builder makes before it is collapsed.
-#[derive(Clone, Copy, Debug)]
-struct BinaryNode {
-    min: [f32; 3],
-    max: [f32; 3],
-    /// Leaf: the first primitive. Inner node: the index of the second child (the first
-    /// follows the node itself).
-    offset: u32,
-    /// Leaf: the number of primitives (> 0). Inner node: 0.
-    count: u32,
-}
-
-impl BinaryNode {
-    fn half_area(&self) -> f32 {
-        Bounds32 {
-            min: self.min.into(),
-            max: self.max.into(),
-        }
-        .half_area()
-    }
 }
 
 /// A four-wide bounding volume hierarchy over primitives numbered `0..n` in the build's order.
@@ -277,43 +261,42 @@ impl Bvh {
     /// leaf ranges index `order`, so callers store their primitives in that order
     /// (`permuted[i] = original[order[i]]`).
     pub fn build(boxes: &[Aabb]) -> (Self, Vec<u32>) {
-        Self::build_f32(boxes.iter().map(Bounds32::outward).collect())
+        Self::build_f32(boxes.iter().map(Bounds32::outward))
     }
 
-    /// [`Bvh::build`] over boxes already in `f32`.
-    pub(crate) fn build_f32(boxes: Vec<Bounds32>) -> (Self, Vec<u32>) {
-        let mut order: Vec<u32> = (0..boxes.len() as u32).collect();
-        if boxes.is_empty() {
-            return (Self::default(), order);
+    /// [`Bvh::build`] over boxes already in `f32`, taken one by one so that the caller need
+    /// not hold them all while the builder holds its own copy.
+    pub(crate) fn build_f32(boxes: impl ExactSizeIterator<Item = Bounds32>) -> (Self, Vec<u32>) {
+        let mut items = Vec::with_capacity(boxes.len());
+        let (mut bounds, mut centroids) = (Bounds32::EMPTY, Bounds32::EMPTY);
+        for (index, primitive) in boxes.enumerate() {
+            bounds = bounds.union(primitive);
+            centroids = centroids.including(primitive.doubled_centroid());
+            items.push(Item::new(index as u32, primitive));
         }
-        let (bounds, centroids) =
-            boxes
-                .iter()
-                .fold((Bounds32::EMPTY, Bounds32::EMPTY), |(b, c), primitive| {
-                    (
-                        b.union(*primitive),
-                        c.including(primitive.doubled_centroid()),
-                    )
-                });
+        if items.is_empty() {
+            return (Self::default(), Vec::new());
+        }
         let builder = Builder {
-            boxes: &boxes,
             traversal_cost: TRAVERSAL_COST,
         };
-        let mut binary = Vec::with_capacity(boxes.len() / 2 + 1);
-        builder.build(
-            &mut order,
-            Task {
-                first: 0,
-                bounds,
-                centroids,
-                depth: 0,
+        let task = Task {
+            first: 0,
+            bounds,
+            centroids,
+            depth: 0,
+        };
+        let root = builder.part(&mut items, task);
+        let mut piece = Piece::default();
+        builder.node(&mut items, &root, &mut piece);
+        let order = items.iter().map(|item| item.index).collect();
+        drop(items);
+        (
+            Self {
+                nodes: piece.joined(),
             },
-            &mut binary,
-        );
-        drop(boxes);
-        let mut nodes = Vec::with_capacity(binary.len() / 3 + 1);
-        collapse(&binary, 0, &mut nodes);
-        (Self { nodes }, order)
+            order,
+        )
     }
 
     /// True when the hierarchy holds nothing.
@@ -472,62 +455,111 @@ where
     closest
 }
 
-/// Collapses the binary subtree at `index` into four-wide nodes, appended to `nodes`;
-/// returns the index of its top node.
-///
-/// Of the children gathered so far, the inner one with the largest surface area (the one
-/// rays are likeliest to enter) is replaced by its two children, until there are four or
-/// only leaves are left.
-fn collapse(binary: &[BinaryNode], index: usize, nodes: &mut Vec<Node>) -> u32 {
-    let me = nodes.len();
-    nodes.push(Node::EMPTY);
-    let mut children = [index; 4];
-    let mut len = 1;
-    while len < 4 {
-        let widest = (0..len)
-            .filter(|&i| binary[children[i]].count == 0)
-            .max_by(|&a, &b| {
-                binary[children[a]]
-                    .half_area()
-                    .total_cmp(&binary[children[b]].half_area())
-            });
-        let Some(i) = widest else { break };
-        let opened = children[i];
-        children[i] = opened + 1;
-        children[len] = binary[opened].offset as usize;
-        len += 1;
-    }
-    let mut node = Node::EMPTY;
-    for (slot, &child) in children[..len].iter().enumerate() {
-        let b = &binary[child];
-        for axis in 0..3 {
-            node.min[axis][slot] = b.min[axis];
-            node.max[axis][slot] = b.max[axis];
-        }
-        if b.count > 0 {
-            node.child[slot] = b.offset;
-            node.count[slot] = b.count;
-        } else {
-            node.child[slot] = collapse(binary, child, nodes);
-        }
-    }
-    nodes[me] = node;
-    me as u32
+/// A primitive as the builder moves it: its box and its index in the caller's numbering,
+/// kept together so that the binning and partition passes read memory in order instead of
+/// gathering boxes through an index array.
+#[derive(Clone, Copy, Debug)]
+struct Item {
+    min: [f32; 3],
+    max: [f32; 3],
+    index: u32,
 }
 
-struct Builder<'a> {
-    boxes: &'a [Bounds32],
+impl Item {
+    fn new(index: u32, bounds: Bounds32) -> Self {
+        Self {
+            min: bounds.min.to_array(),
+            max: bounds.max.to_array(),
+            index,
+        }
+    }
+
+    #[inline(always)]
+    fn bounds(&self) -> Bounds32 {
+        Bounds32 {
+            min: Vec3A::from(self.min),
+            max: Vec3A::from(self.max),
+        }
+    }
+}
+
+/// Four-wide nodes made by one task of the build. Indices of inner children are local to
+/// `nodes`; the slots in `links` hold subtrees that other tasks built, attached when the
+/// pieces are joined into one array.
+#[derive(Default)]
+struct Piece {
+    nodes: Vec<Node>,
+    links: Vec<Link>,
+}
+
+/// Slot `slot` of node `node` (local to its piece) is the top node of `piece`.
+struct Link {
+    node: u32,
+    slot: usize,
+    piece: Piece,
+}
+
+impl Piece {
+    fn node_count(&self) -> usize {
+        self.nodes.len()
+            + self
+                .links
+                .iter()
+                .map(|l| l.piece.node_count())
+                .sum::<usize>()
+    }
+
+    /// The nodes of this piece and of all it links to in one array, depth-first from this
+    /// piece's first node (index 0). Each piece is freed once copied, so the joined array
+    /// and the largest piece are all that is held at once.
+    fn joined(self) -> Vec<Node> {
+        let mut nodes = Vec::with_capacity(self.node_count());
+        self.place(&mut nodes);
+        nodes
+    }
+
+    /// Appends the piece to `nodes`; returns where its first node went.
+    fn place(self, nodes: &mut Vec<Node>) -> u32 {
+        let base = nodes.len() as u32;
+        nodes.extend(self.nodes.iter().map(|&node| {
+            let mut node = node;
+            for slot in 0..4 {
+                if node.count[slot] == 0 && node.child[slot] != EMPTY_SLOT {
+                    node.child[slot] += base;
+                }
+            }
+            node
+        }));
+        drop(self.nodes);
+        for link in self.links {
+            let top = link.piece.place(nodes);
+            nodes[(base + link.node) as usize].child[link.slot] = top;
+        }
+        base
+    }
+}
+
+struct Builder {
     traversal_cost: f32,
 }
 
 /// The subtree to build: where its primitives start in the final order, their bounds and
-/// the bounds of their (doubled) centroids, and its depth.
+/// the bounds of their (doubled) centroids, and its depth in the binary tree of splits.
 #[derive(Clone, Copy)]
 struct Task {
     first: usize,
     bounds: Bounds32,
     centroids: Bounds32,
     depth: usize,
+}
+
+/// A node of the binary tree of splits: its task, its number of primitives, and where they
+/// split (the first `middle` go left) with the two sides' bins, or `None` for a leaf.
+#[derive(Clone, Copy)]
+struct Part {
+    task: Task,
+    count: usize,
+    split: Option<(usize, Bin, Bin)>,
 }
 
 #[derive(Clone, Copy)]
@@ -551,24 +583,29 @@ impl Bin {
             count: self.count + other.count,
         }
     }
+
+    #[inline(always)]
+    fn add(&mut self, b: Bounds32) {
+        self.bounds = self.bounds.union(b);
+        self.centroids = self.centroids.including(b.doubled_centroid());
+        self.count += 1;
+    }
 }
 
-impl Builder<'_> {
-    /// Appends the subtree over `primitives` to `nodes`, depth-first: each inner node is
-    /// followed by its first child.
-    fn build(&self, primitives: &mut [u32], task: Task, nodes: &mut Vec<BinaryNode>) {
-        let index = nodes.len();
-        nodes.push(BinaryNode {
-            min: task.bounds.min.to_array(),
-            max: task.bounds.max.to_array(),
-            offset: task.first as u32,
-            count: primitives.len() as u32,
-        });
-        let Some((middle, left, right)) = self.split(primitives, &task) else {
-            return;
-        };
-        nodes[index].count = 0;
-        let (left_primitives, right_primitives) = primitives.split_at_mut(middle);
+impl Builder {
+    /// The binary node over `items` (reordered so that its split's left side comes first).
+    fn part(&self, items: &mut [Item], task: Task) -> Part {
+        Part {
+            task,
+            count: items.len(),
+            split: self.split(items, &task),
+        }
+    }
+
+    /// The two children of the split `part` (over `items`), each itself split.
+    fn open(&self, items: &mut [Item], part: &Part) -> (Part, Part) {
+        let (middle, left, right) = part.split.expect("only split parts are opened");
+        let task = &part.task;
         let left_task = Task {
             first: task.first,
             bounds: left.bounds,
@@ -581,41 +618,140 @@ impl Builder<'_> {
             centroids: right.centroids,
             depth: task.depth + 1,
         };
+        let (left_items, right_items) = items.split_at_mut(middle);
         #[cfg(feature = "parallel")]
-        if left_primitives.len() + right_primitives.len() > PARALLEL_THRESHOLD {
-            // The second child into a vector of its own, whose node indices then move by
-            // where it lands.
-            let mut right_nodes = Vec::with_capacity(right_primitives.len() / 2 + 1);
-            rayon::join(
-                || self.build(left_primitives, left_task, nodes),
-                || self.build(right_primitives, right_task, &mut right_nodes),
+        if part.count > PARALLEL_THRESHOLD {
+            return rayon::join(
+                || self.part(left_items, left_task),
+                || self.part(right_items, right_task),
             );
-            let base = nodes.len() as u32;
-            nodes[index].offset = base;
-            nodes.extend(right_nodes.into_iter().map(|mut node| {
-                if node.count == 0 {
-                    node.offset += base;
-                }
-                node
-            }));
-            return;
         }
-        self.build(left_primitives, left_task, nodes);
-        nodes[index].offset = nodes.len() as u32;
-        self.build(right_primitives, right_task, nodes);
+        (
+            self.part(left_items, left_task),
+            self.part(right_items, right_task),
+        )
     }
 
-    /// Where to split `primitives` (reordered so that the first `middle` go left) and the
-    /// two sides' bins, or `None` for a leaf.
-    fn split(&self, primitives: &mut [u32], task: &Task) -> Option<(usize, Bin, Bin)> {
-        let count = primitives.len();
+    /// Appends the four-wide node for `part` (over `items`) and, depth-first, the nodes
+    /// below it to `piece`; returns its index there.
+    ///
+    /// The binary tree of splits is collapsed on the way: of the children gathered so far,
+    /// the inner one with the largest surface area (the one rays are likeliest to enter) is
+    /// replaced by its two children, until there are four or only leaves are left. Since a
+    /// part's split depends only on its own primitives, the tree is the same whichever order
+    /// the parts are split in, and so whether or not it is built in parallel.
+    fn node(&self, items: &mut [Item], part: &Part, piece: &mut Piece) -> u32 {
+        let me = piece.nodes.len();
+        piece.nodes.push(Node::EMPTY);
+        let base = part.task.first;
+        let mut children = [*part; 4];
+        let mut len = 1;
+        while len < 4 {
+            let widest = (0..len)
+                .filter(|&i| children[i].split.is_some())
+                .max_by(|&a, &b| {
+                    children[a]
+                        .task
+                        .bounds
+                        .half_area()
+                        .total_cmp(&children[b].task.bounds.half_area())
+                });
+            let Some(i) = widest else { break };
+            let opened = children[i];
+            let start = opened.task.first - base;
+            let (left, right) = self.open(&mut items[start..start + opened.count], &opened);
+            children[i] = left;
+            children[len] = right;
+            len += 1;
+        }
+        let mut node = Node::EMPTY;
+        for (slot, child) in children[..len].iter().enumerate() {
+            for axis in 0..3 {
+                node.min[axis][slot] = child.task.bounds.min[axis];
+                node.max[axis][slot] = child.task.bounds.max[axis];
+            }
+            if child.split.is_none() {
+                node.child[slot] = child.task.first as u32;
+                node.count[slot] = child.count as u32;
+            }
+        }
+        // The children's primitives tile `items`: cut it into one slice per child.
+        let mut by_start = [0, 1, 2, 3];
+        by_start[..len].sort_unstable_by_key(|&c| children[c].task.first);
+        let mut slices: [&mut [Item]; 4] = Default::default();
+        let mut rest = items;
+        for &c in &by_start[..len] {
+            let (head, tail) = std::mem::take(&mut rest).split_at_mut(children[c].count);
+            slices[c] = head;
+            rest = tail;
+        }
+        // Large subtrees become pieces of their own, built in parallel with the rest (only
+        // near the top: most nodes take the sequential loop below, without allocating).
+        #[cfg(feature = "parallel")]
+        if children[..len]
+            .iter()
+            .any(|child| child.split.is_some() && child.count > PARALLEL_THRESHOLD)
+        {
+            let mut large = Vec::new();
+            let mut small = Vec::new();
+            for (slot, (items, child)) in slices.into_iter().zip(&children).enumerate().take(len) {
+                if child.split.is_none() {
+                    continue;
+                }
+                if child.count > PARALLEL_THRESHOLD {
+                    large.push((slot, items, child));
+                } else {
+                    small.push((slot, items, child));
+                }
+            }
+            let (pieces, ()) = rayon::join(
+                || {
+                    use rayon::prelude::*;
+                    large
+                        .into_par_iter()
+                        .map(|(slot, items, child)| {
+                            let mut own = Piece::default();
+                            self.node(items, child, &mut own);
+                            (slot, own)
+                        })
+                        .collect::<Vec<_>>()
+                },
+                || {
+                    for (slot, items, child) in small {
+                        node.child[slot] = self.node(items, child, piece);
+                    }
+                },
+            );
+            piece
+                .links
+                .extend(pieces.into_iter().map(|(slot, own)| Link {
+                    node: me as u32,
+                    slot,
+                    piece: own,
+                }));
+            piece.nodes[me] = node;
+            return me as u32;
+        }
+        for (slot, items) in slices.into_iter().enumerate().take(len) {
+            if children[slot].split.is_some() {
+                node.child[slot] = self.node(items, &children[slot], piece);
+            }
+        }
+        piece.nodes[me] = node;
+        me as u32
+    }
+
+    /// Where to split `items` (reordered so that the first `middle` go left) and the two
+    /// sides' bins, or `None` for a leaf.
+    fn split(&self, items: &mut [Item], task: &Task) -> Option<(usize, Bin, Bin)> {
+        let count = items.len();
         if count <= 1 {
             return None;
         }
         let extent = task.centroids.max - task.centroids.min;
         let axis = extent.max_position();
         if task.depth < MAX_DEPTH && extent[axis] > 0.0 {
-            return self.sah_split(primitives, task, axis);
+            return self.sah_split(items, task, axis);
         }
         // All centroids coincide (or the tree is deep): a leaf if it is small enough,
         // otherwise a split by count so that the tree stays balanced.
@@ -623,41 +759,32 @@ impl Builder<'_> {
             return None;
         }
         let middle = count / 2;
-        let side = |primitives: &[u32]| {
-            primitives.iter().fold(Bin::EMPTY, |bin, &p| {
-                let b = self.boxes[p as usize];
-                Bin {
-                    bounds: bin.bounds.union(b),
-                    centroids: bin.centroids.including(b.doubled_centroid()),
-                    count: bin.count + 1,
-                }
+        let side = |items: &[Item]| {
+            items.iter().fold(Bin::EMPTY, |mut bin, item| {
+                bin.add(item.bounds());
+                bin
             })
         };
-        let (left, right) = primitives.split_at(middle);
+        let (left, right) = items.split_at(middle);
         Some((middle, side(left), side(right)))
     }
 
     /// The cheapest split by the binned surface area heuristic along `axis` (on which the
     /// centroids spread), or `None` when a leaf is cheaper and small enough.
-    fn sah_split(
-        &self,
-        primitives: &mut [u32],
-        task: &Task,
-        axis: usize,
-    ) -> Option<(usize, Bin, Bin)> {
+    fn sah_split(&self, items: &mut [Item], task: &Task, axis: usize) -> Option<(usize, Bin, Bin)> {
         // Fewer bins for small nodes: most nodes are small, and the sweep's cost is per bin.
-        if primitives.len() <= 16 {
-            self.sah_split_with::<4>(primitives, task, axis)
-        } else if primitives.len() <= 256 {
-            self.sah_split_with::<8>(primitives, task, axis)
+        if items.len() <= 16 {
+            self.sah_split_with::<4>(items, task, axis)
+        } else if items.len() <= 256 {
+            self.sah_split_with::<8>(items, task, axis)
         } else {
-            self.sah_split_with::<BINS>(primitives, task, axis)
+            self.sah_split_with::<BINS>(items, task, axis)
         }
     }
 
     fn sah_split_with<const N: usize>(
         &self,
-        primitives: &mut [u32],
+        items: &mut [Item],
         task: &Task,
         axis: usize,
     ) -> Option<(usize, Bin, Bin)> {
@@ -667,14 +794,28 @@ impl Builder<'_> {
         let scale = N as f32 / (task.centroids.max[axis] - low);
         let bin_of =
             |b: &Bounds32| (((b.doubled_centroid()[axis] - low) * scale) as usize).min(N - 1);
-        let mut bins = [Bin::EMPTY; N];
-        for &p in primitives.iter() {
-            let b = self.boxes[p as usize];
-            let bin = &mut bins[bin_of(&b)];
-            bin.bounds = bin.bounds.union(b);
-            bin.centroids = bin.centroids.including(b.doubled_centroid());
-            bin.count += 1;
-        }
+        let bin_all = |items: &[Item]| {
+            let mut bins = [Bin::EMPTY; N];
+            for item in items {
+                let b = item.bounds();
+                bins[bin_of(&b)].add(b);
+            }
+            bins
+        };
+        // Unions and sums do not depend on the order they are taken in, so binning large
+        // nodes in parallel gives the same bins.
+        #[cfg(feature = "parallel")]
+        let bins = if items.len() > PARALLEL_BINNING {
+            use rayon::prelude::*;
+            items.par_chunks(PARALLEL_BINNING / 2).map(bin_all).reduce(
+                || [Bin::EMPTY; N],
+                |a, b| std::array::from_fn(|i| a[i].union(b[i])),
+            )
+        } else {
+            bin_all(items)
+        };
+        #[cfg(not(feature = "parallel"))]
+        let bins = bin_all(items);
         // Sweep from the right to know each right side, then from the left for the costs.
         let mut right_sides = [Bin::EMPTY; N];
         let mut accumulated = Bin::EMPTY;
@@ -700,26 +841,26 @@ impl Builder<'_> {
         // is always a split with primitives on both sides.
         let (bin, cost, left) = best?;
         // Traversal costs about one primitive test; a leaf costs one test per primitive.
-        let count = primitives.len();
+        let count = items.len();
         let split_cost =
             self.traversal_cost + cost / task.bounds.half_area().max(f32::MIN_POSITIVE);
         if split_cost >= count as f32 && count <= MAX_LEAF_SIZE {
             return None;
         }
-        let middle = partition(primitives, |p| bin_of(&self.boxes[p as usize]) <= bin);
+        let middle = partition(items, |item| bin_of(&item.bounds()) <= bin);
         debug_assert_eq!(middle, left.count);
         Some((middle, left, right_sides[bin + 1]))
     }
 }
 
 /// Moves the elements for which `left` holds to the front; returns how many there are.
-fn partition(items: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+fn partition<T>(items: &mut [T], left: impl Fn(&T) -> bool) -> usize {
     let (mut i, mut j) = (0, items.len());
     loop {
-        while i < j && left(items[i]) {
+        while i < j && left(&items[i]) {
             i += 1;
         }
-        while i < j && !left(items[j - 1]) {
+        while i < j && !left(&items[j - 1]) {
             j -= 1;
         }
         if i >= j {
@@ -838,6 +979,67 @@ mod tests {
             None
         );
         assert!(!bvh.any_hit(&ray, Interval::POSITIVE, |_, _| true));
+    }
+
+    /// The boxes of an icosphere's triangles: enough of them that the build splits its
+    /// binning passes and its subtrees between threads.
+    fn icosphere_boxes(level: u32) -> Vec<Aabb> {
+        let data = crate::geometry::mesh::icosphere(level);
+        data.position_indices
+            .iter()
+            .map(|corners| {
+                corners.iter().fold(Aabb::EMPTY, |b, &i| {
+                    let [x, y, z] = data.positions[i as usize];
+                    b.including(Vec3::new(x.into(), y.into(), z.into()))
+                })
+            })
+            .collect()
+    }
+
+    /// Visits the tree from the root; returns how many times each primitive is in a leaf
+    /// and how many times each node is reached.
+    fn coverage(bvh: &Bvh, primitives: usize) -> (Vec<u32>, Vec<u32>) {
+        let mut in_leaves = vec![0; primitives];
+        let mut reached = vec![0; bvh.nodes.len()];
+        let mut pending = vec![0usize];
+        while let Some(index) = pending.pop() {
+            reached[index] += 1;
+            let node = &bvh.nodes[index];
+            for slot in 0..4 {
+                match (node.child[slot], node.count[slot]) {
+                    (EMPTY_SLOT, _) => {}
+                    (child, 0) => pending.push(child as usize),
+                    (first, count) => {
+                        for p in first..first + count {
+                            in_leaves[p as usize] += 1;
+                        }
+                    }
+                }
+            }
+        }
+        (in_leaves, reached)
+    }
+
+    #[test]
+    fn a_tree_built_in_pieces_reaches_every_node_and_primitive_once() {
+        let boxes = icosphere_boxes(6); // 81,920 triangles: pieces and parallel binning
+        let (bvh, _) = Bvh::build(&boxes);
+        let (in_leaves, reached) = coverage(&bvh, boxes.len());
+        assert!(in_leaves.iter().all(|&n| n == 1));
+        assert!(reached.iter().all(|&n| n == 1));
+    }
+
+    #[test]
+    fn the_tree_does_not_depend_on_the_number_of_threads() {
+        let boxes = icosphere_boxes(6);
+        let on = |threads| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap()
+                .install(|| Bvh::build(&boxes))
+        };
+        assert!(on(1) == on(4));
     }
 
     #[test]

@@ -106,59 +106,100 @@ impl Mesh {
         use_vertex_colors: bool,
     ) -> Result<(Self, usize), MeshBuildError> {
         validate(data)?;
-        let keep: Vec<usize> = (0..data.triangle_count())
-            .filter(|&t| !is_degenerate(data, t))
+        let geometry = MeshData {
+            positions: data.positions.clone(),
+            normals: data.normals.clone(),
+            texcoords: data.texcoords.clone(),
+            colors: data.colors.clone(),
+            position_indices: data.position_indices.clone(),
+            normal_indices: data.normal_indices.clone(),
+            texcoord_indices: data.texcoord_indices.clone(),
+            color_indices: data.color_indices.clone(),
+            material_indices: data.material_indices.clone(),
+            materials: Vec::new(),
+            warnings: Vec::new(),
+        };
+        Self::from_valid(geometry, transform, shading, material_of, use_vertex_colors)
+    }
+
+    /// [`Mesh::build`] from file data that is no longer needed: its arrays become the
+    /// mesh's, transformed in place, so that a large mesh is not held twice while its BVH is
+    /// built. Take the file's materials and warnings out of `data` first.
+    ///
+    /// # Errors
+    /// As [`Mesh::build`].
+    pub fn from_data(
+        data: MeshData,
+        transform: &Transform,
+        shading: MeshShading,
+        material_of: impl Fn(Option<u32>) -> u32,
+        use_vertex_colors: bool,
+    ) -> Result<(Self, usize), MeshBuildError> {
+        validate(&data)?;
+        Self::from_valid(data, transform, shading, material_of, use_vertex_colors)
+    }
+
+    fn from_valid(
+        mut data: MeshData,
+        transform: &Transform,
+        shading: MeshShading,
+        material_of: impl Fn(Option<u32>) -> u32,
+        use_vertex_colors: bool,
+    ) -> Result<(Self, usize), MeshBuildError> {
+        let kept: Vec<bool> = (0..data.triangle_count())
+            .map(|t| !is_degenerate(&data, t))
             .collect();
-        let degenerate = data.triangle_count() - keep.len();
-        if keep.is_empty() {
+        let degenerate = kept.iter().filter(|&&k| !k).count();
+        if degenerate == kept.len() {
             return Err(MeshBuildError::Empty { degenerate });
         }
+        if degenerate > 0 {
+            retain_kept(&mut data.position_indices, &kept);
+            retain_kept(&mut data.normal_indices, &kept);
+            retain_kept(&mut data.texcoord_indices, &kept);
+            retain_kept(&mut data.color_indices, &kept);
+            retain_kept(&mut data.material_indices, &kept);
+        }
+        drop(kept);
         let prepared = transform.prepare();
-        let positions: Vec<[f32; 3]> = data
-            .positions
-            .iter()
-            .map(|p| prepared.point(to_vec3(p)).as_vec3().to_array())
-            .collect();
+        // Normals first: the computed ones are summed in the file's coordinates.
         let (normals, normal_indices) = if shading == MeshShading::Flat {
             (Vec::new(), None)
         } else {
-            world_normals(data, &keep, |n| prepared.normal(n))
+            world_normals(&mut data, |n| prepared.normal(n))
         };
-        let per_triangle = |indices: &Vec<[u32; 3]>| -> Vec<[u32; 3]> {
-            if indices.is_empty() {
-                Vec::new()
-            } else {
-                keep.iter().map(|&t| indices[t]).collect()
-            }
+        let MeshData {
+            mut positions,
+            texcoords,
+            colors,
+            position_indices,
+            texcoord_indices,
+            color_indices,
+            mut material_indices,
+            ..
+        } = data;
+        for p in &mut positions {
+            *p = prepared.point(to_vec3(p)).as_vec3().to_array();
+        }
+        for m in &mut material_indices {
+            *m = material_of((*m != NO_INDEX).then_some(*m));
+        }
+        let (colors, color_indices) = if use_vertex_colors {
+            (colors, color_indices)
+        } else {
+            (Vec::new(), Vec::new())
         };
         let mut mesh = Self {
-            triangles: keep.iter().map(|&t| data.position_indices[t]).collect(),
+            triangles: position_indices,
             normal_indices,
-            texcoord_indices: per_triangle(&data.texcoord_indices),
-            color_indices: if use_vertex_colors {
-                per_triangle(&data.color_indices)
-            } else {
-                Vec::new()
-            },
-            triangle_materials: if data.material_indices.is_empty() {
-                Vec::new()
-            } else {
-                keep.iter()
-                    .map(|&t| {
-                        let m = data.material_indices[t];
-                        material_of((m != NO_INDEX).then_some(m))
-                    })
-                    .collect()
-            },
+            texcoord_indices,
+            color_indices,
+            triangle_materials: material_indices,
             material: material_of(None),
             positions,
             normals,
-            texcoords: data.texcoords.clone(),
-            colors: if use_vertex_colors {
-                data.colors.clone()
-            } else {
-                Vec::new()
-            },
+            texcoords,
+            colors,
             bvh: Bvh::default(),
             bounds: Aabb::EMPTY,
             shading,
@@ -170,18 +211,15 @@ impl Mesh {
     /// Builds the BVH and stores every per-triangle array in its order.
     fn build_bvh(&mut self) {
         // The corners are `f32`, so their boxes in `f32` are exact.
-        let boxes: Vec<Bounds32> = self
-            .triangles
-            .iter()
-            .map(|&[i0, i1, i2]| {
-                Bounds32::around_triangle(
-                    self.positions[i0 as usize],
-                    self.positions[i1 as usize],
-                    self.positions[i2 as usize],
-                )
-            })
-            .collect();
-        self.bounds = boxes.iter().fold(Aabb::EMPTY, |b, &t| b.union(t.to_aabb()));
+        let positions = &self.positions;
+        let boxes = self.triangles.iter().map(|&[i0, i1, i2]| {
+            Bounds32::around_triangle(
+                positions[i0 as usize],
+                positions[i1 as usize],
+                positions[i2 as usize],
+            )
+        });
+        self.bounds = boxes.clone().fold(Aabb::EMPTY, |b, t| b.union(t.to_aabb()));
         let (bvh, order) = Bvh::build_f32(boxes);
         self.bvh = bvh;
         permute(&mut self.triangles, &order);
@@ -362,6 +400,16 @@ fn permute<T: Copy>(items: &mut Vec<T>, order: &[u32]) {
     *items = order.iter().map(|&i| items[i as usize]).collect();
 }
 
+/// Keeps the items whose triangle is kept (a no-op for an empty array).
+fn retain_kept<T>(items: &mut Vec<T>, kept: &[bool]) {
+    if items.is_empty() {
+        return;
+    }
+    // `retain` visits the items once each, in order.
+    let mut keep = kept.iter();
+    items.retain(|_| keep.next().copied().unwrap_or(false));
+}
+
 /// Checks every index and coordinate, so that building and rendering cannot panic.
 fn validate(data: &MeshData) -> Result<(), MeshBuildError> {
     if let Some(vertex) = data
@@ -449,8 +497,7 @@ fn is_degenerate(data: &MeshData, t: usize) -> bool {
 /// transform): the sum of the unnormalised cross products, which are twice the area times
 /// the normal.
 fn world_normals(
-    data: &MeshData,
-    keep: &[usize],
+    data: &mut MeshData,
     transform_normal: impl Fn(Vec3) -> Vec3,
 ) -> (Vec<[f32; 3]>, Option<Vec<[u32; 3]>>) {
     let corner_has_normal = |t: usize, corner: usize| {
@@ -459,8 +506,7 @@ fn world_normals(
             .is_some_and(|n| n[corner] != NO_INDEX)
     };
     let mut vertex_sums = vec![Vec3::ZERO; data.positions.len()];
-    for &t in keep {
-        let corners = data.position_indices[t];
+    for (t, corners) in data.position_indices.iter().enumerate() {
         if (0..3).all(|c| corner_has_normal(t, c)) {
             continue;
         }
@@ -479,26 +525,19 @@ fn world_normals(
         return (computed.collect(), None);
     }
     let file_count = data.normals.len() as u32;
-    let mut normals: Vec<[f32; 3]> = data
-        .normals
-        .iter()
-        .map(|n| transform_normal(to_vec3(n)).as_vec3().to_array())
-        .collect();
+    let mut normals = std::mem::take(&mut data.normals);
+    for n in &mut normals {
+        *n = transform_normal(to_vec3(n)).as_vec3().to_array();
+    }
     normals.extend(computed);
-    let indices = keep
-        .iter()
-        .map(|&t| {
-            let from_file = data.normal_indices[t];
-            let positions = data.position_indices[t];
-            [0, 1, 2].map(|c| {
-                if from_file[c] == NO_INDEX {
-                    file_count + positions[c]
-                } else {
-                    from_file[c]
-                }
-            })
-        })
-        .collect();
+    let mut indices = std::mem::take(&mut data.normal_indices);
+    for (corners, positions) in indices.iter_mut().zip(&data.position_indices) {
+        for c in 0..3 {
+            if corners[c] == NO_INDEX {
+                corners[c] = file_count + positions[c];
+            }
+        }
+    }
     (normals, Some(indices))
 }
 

@@ -34,14 +34,7 @@ pub fn load_mesh_with(path: &Path, access: &FileAccess) -> Result<MeshData, Mesh
         })
     };
     match extension.as_str() {
-        "obj" => {
-            let bytes = read(path)?;
-            let text = match String::from_utf8(bytes) {
-                Ok(text) => text,
-                Err(error) => String::from_utf8_lossy(error.as_bytes()).into_owned(),
-            };
-            super::obj::parse_obj(&text, path, &|file: &Path| access.read(file))
-        }
+        "obj" => super::obj::parse_obj_bytes(read(path)?, path, &|file: &Path| access.read(file)),
         "ply" => super::ply::parse_ply(&read(path)?, path),
         "gltf" | "glb" => {
             let bytes = read(path)?;

@@ -52,12 +52,25 @@ pub fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
         path: path.to_path_buf(),
         source,
     })?;
+    parse_obj_bytes(bytes, path, &|file: &Path| std::fs::read(file))
+}
+
+/// [`parse_obj`] of a file's bytes, taken by value so that they are freed as soon as they
+/// are parsed, before the parsed pieces are joined (the text of a large mesh is larger than
+/// its arrays). Bytes that are not UTF-8 are replaced.
+pub(crate) fn parse_obj_bytes(
+    bytes: Vec<u8>,
+    path: &Path,
+    read_file: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
+) -> Result<MeshData, MeshError> {
     // Checking is much faster than the lossy conversion, and nearly every file passes.
     let text = match String::from_utf8(bytes) {
         Ok(text) => text,
         Err(error) => String::from_utf8_lossy(error.as_bytes()).into_owned(),
     };
-    parse_obj(&text, path, &|file: &Path| std::fs::read(file))
+    let chunks = parse_chunks(text.as_bytes(), path)?;
+    drop(text);
+    assemble(chunks, path, read_file)
 }
 
 /// Parses the OBJ text of the file `path` (which names it in messages and against which

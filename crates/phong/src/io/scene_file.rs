@@ -659,7 +659,7 @@ impl Reader<'_> {
             .access
             .check(&path)
             .map_err(|error| mesh_error(error.to_string()))?;
-        let data = (self.options.load_mesh)(&path, &self.options.access)
+        let mut data = (self.options.load_mesh)(&path, &self.options.access)
             .map_err(|error| mesh_error(error.to_string()))?;
         let file_materials = match scene_material {
             Some(_) => Vec::new(),
@@ -671,8 +671,15 @@ impl Reader<'_> {
             from_file.unwrap_or(fallback) as u32
         };
         let use_file_appearance = scene_material.is_none();
+        // The warnings before the build, which takes the file's arrays as its own.
+        let mut mesh_warnings = std::mem::take(&mut data.warnings);
+        mesh_warnings.extend(crate::lint::mesh_warnings(
+            &data,
+            &transform,
+            &path.display().to_string(),
+        ));
         let (mesh, degenerate) =
-            Mesh::build(&data, &transform, shading, material_of, use_file_appearance).map_err(
+            Mesh::from_data(data, &transform, shading, material_of, use_file_appearance).map_err(
                 |error| {
                     table.error_at(
                         "file",
@@ -681,12 +688,7 @@ impl Reader<'_> {
                 },
             )?;
         let mut warnings = self.warnings.borrow_mut();
-        warnings.extend(data.warnings.iter().cloned());
-        warnings.extend(crate::lint::mesh_warnings(
-            &data,
-            &transform,
-            &path.display().to_string(),
-        ));
+        warnings.extend(mesh_warnings);
         if degenerate > 0 {
             warnings.push(format!(
                 "{}: skipped {degenerate} degenerate (zero-area) triangle{}",
