@@ -279,6 +279,7 @@ impl Bvh {
         }
         let builder = Builder {
             traversal_cost: TRAVERSAL_COST,
+            placed: Placed::new(items.len()),
         };
         let task = Task {
             first: 0,
@@ -293,7 +294,7 @@ impl Bvh {
         drop(items);
         (
             Self {
-                nodes: piece.joined(),
+                nodes: builder.placed.finish(piece),
             },
             order,
         )
@@ -483,64 +484,91 @@ impl Item {
     }
 }
 
-/// Four-wide nodes made by one task of the build. Indices of inner children are local to
-/// `nodes`; the slots in `links` hold subtrees that other tasks built, attached when the
-/// pieces are joined into one array.
+/// Four-wide nodes made by one task of the build, numbered from 0 in `nodes`, except the
+/// slots marked in `placed` (bit `slot` of the node's mask), which already hold the final
+/// index of a subtree that another task built and placed.
 #[derive(Default)]
 struct Piece {
     nodes: Vec<Node>,
-    links: Vec<Link>,
-}
-
-/// Slot `slot` of node `node` (local to its piece) is the top node of `piece`.
-struct Link {
-    node: u32,
-    slot: usize,
-    piece: Piece,
+    placed: Vec<u8>,
 }
 
 impl Piece {
-    fn node_count(&self) -> usize {
-        self.nodes.len()
-            + self
-                .links
-                .iter()
-                .map(|l| l.piece.node_count())
-                .sum::<usize>()
-    }
-
-    /// The nodes of this piece and of all it links to in one array, depth-first from this
-    /// piece's first node (index 0). Each piece is freed once copied, so the joined array
-    /// and the largest piece are all that is held at once.
-    fn joined(self) -> Vec<Node> {
-        let mut nodes = Vec::with_capacity(self.node_count());
-        self.place(&mut nodes);
-        nodes
-    }
-
-    /// Appends the piece to `nodes`; returns where its first node went.
-    fn place(self, nodes: &mut Vec<Node>) -> u32 {
-        let base = nodes.len() as u32;
-        nodes.extend(self.nodes.iter().map(|&node| {
+    /// Appends the piece to `all`, renumbering its nodes with `global`.
+    #[cfg(feature = "parallel")]
+    fn append_to(&self, all: &mut Vec<Node>, global: impl Fn(u32) -> u32) {
+        all.extend(self.nodes.iter().zip(&self.placed).map(|(&node, &placed)| {
             let mut node = node;
             for slot in 0..4 {
-                if node.count[slot] == 0 && node.child[slot] != EMPTY_SLOT {
-                    node.child[slot] += base;
+                let inner = node.count[slot] == 0 && node.child[slot] != EMPTY_SLOT;
+                if inner && placed & (1 << slot) == 0 {
+                    node.child[slot] = global(node.child[slot]);
                 }
             }
             node
         }));
-        drop(self.nodes);
-        for link in self.links {
-            let top = link.piece.place(nodes);
-            nodes[(base + link.node) as usize].child[link.slot] = top;
+    }
+}
+
+/// Where finished pieces go: one array that every piece is copied into as soon as it is
+/// complete, so that a piece's memory is freed (and reused by the next) during the build
+/// instead of all pieces being held until the end. Index 0 is kept for the root.
+struct Placed {
+    #[cfg(feature = "parallel")]
+    nodes: std::sync::Mutex<Vec<Node>>,
+}
+
+impl Placed {
+    /// Room for the tree of `primitives` primitives: a third of a node per primitive is more
+    /// than the SAH's leaves of one or two primitives need, so the array is seldom moved as
+    /// it grows; the room it does not use is never written, so it costs address space only.
+    fn new(primitives: usize) -> Self {
+        #[cfg(feature = "parallel")]
+        let mut nodes = Vec::with_capacity(primitives / 3 + 64);
+        #[cfg(feature = "parallel")]
+        nodes.push(Node::EMPTY);
+        #[cfg(not(feature = "parallel"))]
+        let _ = primitives;
+        Self {
+            #[cfg(feature = "parallel")]
+            nodes: std::sync::Mutex::new(nodes),
         }
+    }
+
+    /// Copies a finished piece in; returns the index of its first node.
+    #[cfg(feature = "parallel")]
+    fn place(&self, piece: Piece) -> u32 {
+        let mut all = self.nodes.lock().unwrap_or_else(|e| e.into_inner());
+        let base = all.len() as u32;
+        piece.append_to(&mut all, |local| base + local);
         base
+    }
+
+    /// The whole tree: the root's piece joined to those placed, its first node at 0.
+    fn finish(self, root: Piece) -> Vec<Node> {
+        #[cfg(feature = "parallel")]
+        {
+            let mut all = self.nodes.into_inner().unwrap_or_else(|e| e.into_inner());
+            if all.len() > 1 {
+                // The root piece's node 0 goes to index 0, its others after the placed ones.
+                let base = all.len() as u32;
+                let global = |local: u32| if local == 0 { 0 } else { base + local - 1 };
+                let start = all.len();
+                root.append_to(&mut all, global);
+                all.swap(0, start);
+                all.remove(start);
+                all.shrink_to_fit();
+                return all;
+            }
+        }
+        // Nothing was placed: the root's piece is the tree as it is.
+        root.nodes
     }
 }
 
 struct Builder {
     traversal_cost: f32,
+    placed: Placed,
 }
 
 /// The subtree to build: where its primitives start in the final order, their bounds and
@@ -643,6 +671,7 @@ impl Builder {
     fn node(&self, items: &mut [Item], part: &Part, piece: &mut Piece) -> u32 {
         let me = piece.nodes.len();
         piece.nodes.push(Node::EMPTY);
+        piece.placed.push(0);
         let base = part.task.first;
         let mut children = [*part; 4];
         let mut len = 1;
@@ -704,7 +733,7 @@ impl Builder {
                     small.push((slot, items, child));
                 }
             }
-            let (pieces, ()) = rayon::join(
+            let (placed, ()) = rayon::join(
                 || {
                     use rayon::prelude::*;
                     large
@@ -712,7 +741,7 @@ impl Builder {
                         .map(|(slot, items, child)| {
                             let mut own = Piece::default();
                             self.node(items, child, &mut own);
-                            (slot, own)
+                            (slot, self.placed.place(own))
                         })
                         .collect::<Vec<_>>()
                 },
@@ -722,13 +751,10 @@ impl Builder {
                     }
                 },
             );
-            piece
-                .links
-                .extend(pieces.into_iter().map(|(slot, own)| Link {
-                    node: me as u32,
-                    slot,
-                    piece: own,
-                }));
+            for (slot, index) in placed {
+                node.child[slot] = index;
+                piece.placed[me] |= 1 << slot;
+            }
             piece.nodes[me] = node;
             return me as u32;
         }
@@ -1039,7 +1065,30 @@ mod tests {
                 .unwrap()
                 .install(|| Bvh::build(&boxes))
         };
-        assert!(on(1) == on(4));
+        let (one, order_one) = on(1);
+        let (four, order_four) = on(4);
+        assert_eq!(order_one, order_four);
+        // Pieces are placed as they finish, so the numbering may differ: compare the nodes
+        // in depth-first order, inner children numbered by that order.
+        assert!(depth_first(&one) == depth_first(&four));
+    }
+
+    fn depth_first(bvh: &Bvh) -> Vec<Node> {
+        fn visit(bvh: &Bvh, index: usize, out: &mut Vec<Node>) -> u32 {
+            let me = out.len();
+            out.push(bvh.nodes[index]);
+            for slot in 0..4 {
+                let node = bvh.nodes[index];
+                if node.count[slot] == 0 && node.child[slot] != EMPTY_SLOT {
+                    let child = visit(bvh, node.child[slot] as usize, out);
+                    out[me].child[slot] = child;
+                }
+            }
+            me as u32
+        }
+        let mut out = Vec::new();
+        visit(bvh, 0, &mut out);
+        out
     }
 
     #[test]
