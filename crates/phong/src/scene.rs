@@ -58,26 +58,46 @@ impl Default for RenderSettings {
     }
 }
 
-/// The largest scene the program accepts. Sizes over these are errors, not slow renders.
+/// The largest scene the program accepts. Sizes over these are errors, not slow renders or
+/// an exhausted machine; every message that reports one names the `phong` flag that raises
+/// it (docs/limits.md has the table and the reasons for each default).
 #[derive(Clone, Copy, Debug, PartialEq, Eq)]
 pub struct Limits {
-    /// Largest width or height in pixels (SPEC §3: 1..=16384).
+    /// Largest width or height in pixels (SPEC §3: 1..=16384). `--max-size`.
     pub max_dimension: u32,
-    /// Largest `width × height`.
+    /// Largest `width × height`. `--max-pixels`.
     pub max_pixels: u64,
-    /// Largest `samples`.
+    /// Largest `samples`. `--max-samples`.
     pub max_samples: u32,
-    /// Largest `max_depth`.
+    /// Largest `max_depth`. `--max-depth`.
     pub max_depth: u32,
+    /// The most triangles in all the scene's meshes together, counted (or bounded from
+    /// above) from each file before it is parsed. `--max-triangles`.
+    pub max_triangles: u64,
+    /// The most memory the scene may need, estimated before anything large is allocated:
+    /// the framebuffer, every mesh (its file, arrays and BVH) and every texture (from its
+    /// header); see [`crate::io::budget`]. `--max-memory`.
+    pub max_memory_bytes: u64,
+    /// Largest texture width or height in texels, read from the image's header before it
+    /// is decoded. At most [`crate::texture::MAX_TEXTURE_SIZE`]. `--max-texture`.
+    pub max_texture_dimension: u32,
 }
 
 impl Default for Limits {
+    /// 16384 pixels a side and 16384² in all (SPEC §3), 4096 samples, 64 bounces, 50 million
+    /// triangles, 4 GiB of memory and 16384-texel textures. The memory budget is the
+    /// smallest round size in which the largest default image fits (16384² pixels at 15
+    /// bytes each is 3.75 GiB) and half of a common 8 GiB laptop or CI machine; the
+    /// 871,414-triangle Stanford dragon needs about 0.2 GiB of it.
     fn default() -> Self {
         Self {
             max_dimension: 16384,
             max_pixels: 16384 * 16384,
             max_samples: 4096,
             max_depth: 64,
+            max_triangles: 50_000_000,
+            max_memory_bytes: 4 << 30,
+            max_texture_dimension: crate::texture::MAX_TEXTURE_SIZE,
         }
     }
 }
@@ -137,6 +157,10 @@ pub struct Scene {
     ray_offset: f64,
     /// What the user should know that is not an error (skipped triangles, missing MTL, …).
     pub warnings: Vec<String>,
+    /// The estimated memory of the meshes and textures (bytes), as the scene-file reader
+    /// counted it against [`Limits::max_memory_bytes`]; 0 for a scene built in code. The
+    /// framebuffer is not included: it follows the render settings.
+    pub resident_bytes: u64,
 }
 
 /// The scene's top-level acceleration: a BVH over objects with bounds (spheres, meshes),
@@ -181,14 +205,47 @@ pub struct RenderOverrides {
 
 /// A value that breaks one of the [`Limits`].
 #[derive(Clone, Debug, PartialEq, Eq, thiserror::Error)]
-#[error("{what} = {value} is out of range; allowed: {allowed}")]
-pub struct LimitError {
-    /// The setting, e.g. `width`.
-    pub what: &'static str,
-    /// The value given.
-    pub value: u64,
-    /// The accepted range, in words.
-    pub allowed: String,
+pub enum LimitError {
+    /// A render setting outside its range.
+    #[error(
+        "{what} = {value} is out of range; allowed: {allowed}{}",
+        raise_hint(flag)
+    )]
+    OutOfRange {
+        /// The setting, e.g. `width`.
+        what: &'static str,
+        /// The value given.
+        value: u64,
+        /// The accepted range, in words.
+        allowed: String,
+        /// The `phong` flag that raises the limit, e.g. `--max-size` (empty: none does).
+        flag: &'static str,
+    },
+    /// The estimated memory of the render is over [`Limits::max_memory_bytes`].
+    #[error(
+        "the render needs an estimated {} ({}), over the memory budget of {}; raise it \
+         with --max-memory",
+        crate::io::budget::format_bytes(*needed),
+        detail,
+        crate::io::budget::format_bytes(*budget)
+    )]
+    Memory {
+        /// The estimate, in bytes.
+        needed: u64,
+        /// [`Limits::max_memory_bytes`].
+        budget: u64,
+        /// What the estimate is made of, in words.
+        detail: String,
+    },
+}
+
+/// ` (raise the limit with --max-size)`, or nothing without a flag.
+pub(crate) fn raise_hint(flag: &str) -> String {
+    if flag.is_empty() {
+        String::new()
+    } else {
+        format!(" (raise the limit with {flag})")
+    }
 }
 
 impl Limits {
@@ -197,30 +254,79 @@ impl Limits {
     /// # Errors
     /// The first setting out of range.
     pub fn check(&self, settings: &RenderSettings) -> Result<(), LimitError> {
-        let range = |what, value: u32, max: u32, min: u32| {
+        let range = |what, value: u32, max: u32, min: u32, flag| {
             if (min..=max).contains(&value) {
                 Ok(())
             } else {
-                Err(LimitError {
+                Err(LimitError::OutOfRange {
                     what,
                     value: u64::from(value),
                     allowed: format!("{min}..={max}"),
+                    flag: if value > max { flag } else { "" },
                 })
             }
         };
-        range("width", settings.width, self.max_dimension, 1)?;
-        range("height", settings.height, self.max_dimension, 1)?;
-        range("samples", settings.samples, self.max_samples, 1)?;
-        range("max_depth", settings.max_depth, self.max_depth, 0)?;
+        range("width", settings.width, self.max_dimension, 1, "--max-size")?;
+        range(
+            "height",
+            settings.height,
+            self.max_dimension,
+            1,
+            "--max-size",
+        )?;
+        range(
+            "samples",
+            settings.samples,
+            self.max_samples,
+            1,
+            "--max-samples",
+        )?;
+        range(
+            "max_depth",
+            settings.max_depth,
+            self.max_depth,
+            0,
+            "--max-depth",
+        )?;
         let pixels = u64::from(settings.width) * u64::from(settings.height);
         if pixels > self.max_pixels {
-            return Err(LimitError {
+            return Err(LimitError::OutOfRange {
                 what: "width × height",
                 value: pixels,
                 allowed: format!("at most {} pixels", self.max_pixels),
+                flag: "--max-pixels",
             });
         }
         Ok(())
+    }
+
+    /// Checks that the framebuffer of `settings` and `scene_bytes` (the estimate of the
+    /// scene's meshes and textures) fit in [`Limits::max_memory_bytes`] together.
+    ///
+    /// # Errors
+    /// [`LimitError::Memory`], with the estimate and what it is made of.
+    pub fn check_memory(
+        &self,
+        settings: &RenderSettings,
+        scene_bytes: u64,
+    ) -> Result<(), LimitError> {
+        use crate::io::budget::{format_bytes, framebuffer_bytes};
+        let image = framebuffer_bytes(settings.width, settings.height);
+        let needed = image.saturating_add(scene_bytes);
+        if needed <= self.max_memory_bytes {
+            return Ok(());
+        }
+        Err(LimitError::Memory {
+            needed,
+            budget: self.max_memory_bytes,
+            detail: format!(
+                "{} for the {} × {} image, {} for the meshes and textures",
+                format_bytes(image),
+                settings.width,
+                settings.height,
+                format_bytes(scene_bytes)
+            ),
+        })
     }
 }
 
@@ -264,15 +370,18 @@ impl Scene {
             },
             ray_offset: 0.0,
             warnings: Vec::new(),
+            resident_bytes: 0,
         };
         scene.ray_offset = 1e-6 * scene.size();
         scene
     }
 
-    /// Replaces the render settings named in `overrides`, then checks the limits again.
+    /// Replaces the render settings named in `overrides`, then checks the limits again,
+    /// the memory budget included (a larger image needs a larger framebuffer).
     ///
     /// # Errors
-    /// A [`LimitError`] when an override is out of range; the scene is then unchanged.
+    /// A [`LimitError`] when an override is out of range, or the image it asks for does
+    /// not fit in the memory budget beside the scene; the scene is then unchanged.
     pub fn apply_overrides(
         &mut self,
         overrides: &RenderOverrides,
@@ -298,6 +407,7 @@ impl Scene {
             settings.shadows = shadows;
         }
         limits.check(&settings)?;
+        limits.check_memory(&settings, self.resident_bytes)?;
         self.settings = settings;
         Ok(())
     }

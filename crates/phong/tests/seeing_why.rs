@@ -92,6 +92,7 @@ fn parse(text: &str) -> Scene {
     let options = SceneOptions {
         base_dir: Default::default(),
         load_mesh: &load_mesh,
+        estimate_mesh: &|_, _, _| Ok(Default::default()),
         access: FileAccess::Anywhere,
         limits: Limits::default(),
     };

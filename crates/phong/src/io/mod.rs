@@ -1,6 +1,7 @@
 //! Reading scenes and meshes from files. Parsers work on `&str` or bytes (for tests, the web
 //! and Python); the `load_*` wrappers open files.
 
+pub mod budget;
 pub mod file_access;
 pub mod gltf;
 pub mod location;

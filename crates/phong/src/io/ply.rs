@@ -1425,6 +1425,137 @@ fn skip_element<B: Body>(element: &Element, body: &mut B, path: &Path) -> Result
     Ok(())
 }
 
+// ---------------------------------------------------------------------------------------
+// Counting before reading, for the memory budget
+// ---------------------------------------------------------------------------------------
+
+/// What a PLY file holds, counted without building anything: for the scene's memory budget
+/// ([`crate::io::budget`]), before the file is parsed.
+#[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
+pub(crate) struct PlyCounts {
+    /// The `element vertex` count.
+    pub vertices: u64,
+    /// The triangles the faces split into: `Σ (k − 2)` over faces of `k ≥ 3` corners.
+    pub triangles: u64,
+    /// How many of normals, texture coordinates and colours the vertices carry (0..=3).
+    pub attributes: u64,
+}
+
+/// Counts the vertices and triangles of a PLY file from its header and a walk over the
+/// face records that reads only their list counts: one pass, no allocation per record.
+/// Where the data is cut short or malformed the count stops there (the parser reports it).
+///
+/// # Errors
+/// The header's errors, exactly as [`parse_ply`] reports them.
+pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
+    let header = Header::parse(bytes, path)?;
+    let mut counts = PlyCounts::default();
+    if let Some(vertex) = header.elements.iter().find(|e| e.name == "vertex") {
+        counts.vertices = vertex.count as u64;
+        let has = |names: &[&str]| {
+            names
+                .iter()
+                .any(|n| vertex.properties.iter().any(|p| p.name == *n))
+        };
+        counts.attributes = u64::from(has(&["nx"]))
+            + u64::from(has(&["u", "s", "texture_u", "texture_s"]))
+            + u64::from(has(&["red", "r", "diffuse_red"]));
+    }
+    let is_vertex_list = |element: &Element, property: &Property| {
+        element.name == "face"
+            && matches!(property.name.as_str(), "vertex_indices" | "vertex_index")
+    };
+    let corners_to_triangles = |k: f64| if k >= 3.0 { k as u64 - 2 } else { 0 };
+    match header.format {
+        Format::Ascii => {
+            let body = &bytes[header.body_offset..];
+            let mut lines = body
+                .split(|&b| b == b'\n')
+                .filter(|line| line.iter().any(|b| !b.is_ascii_whitespace()));
+            for element in &header.elements {
+                let wanted = element.name == "face";
+                for _ in 0..element.count {
+                    let Some(line) = lines.next() else {
+                        return Ok(counts);
+                    };
+                    if !wanted {
+                        continue;
+                    }
+                    let mut words = line
+                        .split(|b| b.is_ascii_whitespace())
+                        .filter(|w| !w.is_empty());
+                    for property in &element.properties {
+                        match property.ty {
+                            PropertyType::Scalar(_) => {
+                                words.next();
+                            }
+                            PropertyType::List { .. } => {
+                                let k = words
+                                    .next()
+                                    .and_then(|w| std::str::from_utf8(w).ok())
+                                    .and_then(|w| w.parse::<u64>().ok())
+                                    .unwrap_or(0);
+                                if is_vertex_list(element, property) {
+                                    counts.triangles += corners_to_triangles(k as f64);
+                                }
+                                // At most the line's words: a hostile count skips no further.
+                                for _ in 0..k {
+                                    if words.next().is_none() {
+                                        break;
+                                    }
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        Format::BinaryLittleEndian | Format::BinaryBigEndian => {
+            let big = header.format == Format::BinaryBigEndian;
+            let mut at = header.body_offset;
+            for element in &header.elements {
+                let fixed: Option<usize> = element
+                    .properties
+                    .iter()
+                    .map(|p| match p.ty {
+                        PropertyType::Scalar(ty) => Some(ty.size()),
+                        PropertyType::List { .. } => None,
+                    })
+                    .sum();
+                if let Some(size) = fixed {
+                    at = at.saturating_add(size.saturating_mul(element.count));
+                    continue;
+                }
+                for _ in 0..element.count {
+                    for property in &element.properties {
+                        match property.ty {
+                            PropertyType::Scalar(ty) => at += ty.size(),
+                            PropertyType::List { count, item } => {
+                                let Some(k) = decode_at(bytes, at, count, big) else {
+                                    return Ok(counts);
+                                };
+                                let items = if k > 0.0 { k as usize } else { 0 };
+                                at = at
+                                    .saturating_add(count.size())
+                                    .saturating_add(items.saturating_mul(item.size()));
+                                // A list that runs past the end of the file is not there:
+                                // its count (perhaps garbage) adds nothing.
+                                if at > bytes.len() {
+                                    return Ok(counts);
+                                }
+                                if is_vertex_list(element, property) {
+                                    counts.triangles += corners_to_triangles(k);
+                                }
+                            }
+                        }
+                    }
+                }
+            }
+        }
+    }
+    Ok(counts)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -1997,5 +2128,64 @@ end_header
             error.starts_with("t.ply:14: face 0 refers to vertex 9"),
             "{error}"
         );
+    }
+
+    #[test]
+    fn the_count_of_a_binary_file_of_quads_is_two_triangles_a_face() {
+        // 4 vertices and 1000 faces of 4 corners each: Σ (k − 2) = 1000 · (4 − 2) = 2000.
+        let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 4\n\
+            property float x\nproperty float y\nproperty float z\nelement face 1000\n\
+            property list uchar int vertex_indices\nend_header\n"
+            .to_vec();
+        bytes.extend(std::iter::repeat_n(0u8, 4 * 12));
+        for _ in 0..1000 {
+            bytes.push(4);
+            for index in [0i32, 1, 2, 3] {
+                bytes.extend(index.to_le_bytes());
+            }
+        }
+        let counts = count(&bytes, Path::new("q.ply")).unwrap();
+        assert_eq!(counts.vertices, 4);
+        assert_eq!(counts.triangles, 2000);
+        assert_eq!(counts.attributes, 0);
+        // The parser agrees.
+        assert_eq!(
+            parse_ply(&bytes, Path::new("q.ply"))
+                .unwrap()
+                .triangle_count(),
+            2000
+        );
+    }
+
+    #[test]
+    fn a_cut_off_binary_list_adds_no_triangles_to_the_count() {
+        // One face whose count byte says 200 corners, but the file ends after the count.
+        let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\n\
+            property float x\nproperty float y\nproperty float z\nelement face 1\n\
+            property list uchar int vertex_indices\nend_header\n"
+            .to_vec();
+        bytes.push(200);
+        assert_eq!(count(&bytes, Path::new("c.ply")).unwrap().triangles, 0);
+    }
+
+    #[test]
+    fn the_count_of_an_ascii_file_reads_each_face_s_corner_count() {
+        // A triangle, a quad and a pentagon: 1 + 2 + 3 = 6 triangles; a face of two corners
+        // gives none. The vertex lines (with normals) are skipped, blank lines too.
+        let text = "ply\nformat ascii 1.0\nelement vertex 5\nproperty float x\n\
+            property float y\nproperty float z\nproperty float nx\nproperty float ny\n\
+            property float nz\nelement face 4\nproperty list uchar int vertex_indices\n\
+            end_header\n0 0 0 0 0 1\n1 0 0 0 0 1\n\n1 1 0 0 0 1\n0 1 0 0 0 1\n2 2 0 0 0 1\n\
+            3 0 1 2\n4 0 1 2 3\n5 0 1 4 2 3\n2 0 1\n";
+        let counts = count(text.as_bytes(), Path::new("a.ply")).unwrap();
+        assert_eq!(counts.vertices, 5);
+        assert_eq!(counts.triangles, 6);
+        assert_eq!(counts.attributes, 1);
+    }
+
+    #[test]
+    fn the_count_reports_a_bad_header_as_the_parser_does() {
+        let error = count(b"plx\n", Path::new("b.ply")).unwrap_err();
+        assert!(error.to_string().contains("not a PLY file"), "{error}");
     }
 }

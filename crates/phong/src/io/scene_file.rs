@@ -13,6 +13,7 @@ use std::sync::Arc;
 use toml::Spanned;
 use toml::de::{DeTable, DeValue};
 
+use super::budget::{BudgetError, MeshEstimate, SceneUsage};
 use super::location::{LineIndex, Location};
 use crate::camera::{Camera, CameraError, Projection};
 use crate::color::{Color, Encoding};
@@ -23,7 +24,7 @@ use crate::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use crate::material::Material;
 use crate::math::Vec3;
 use crate::mesh::MeshData;
-use crate::scene::{Limits, NamedMaterial, Object, RenderSettings, Scene};
+use crate::scene::{LimitError, Limits, NamedMaterial, Object, RenderSettings, Scene};
 use crate::shading::{SpecularModel, Viewer};
 
 /// A scene file that cannot be used: where, which key, and what is wrong.
@@ -126,6 +127,12 @@ pub enum SceneErrorKind {
     /// The mesh file of a `type = "mesh"` object cannot be used.
     #[error("{0}")]
     Mesh(String),
+    /// A mesh would take the scene over one of its [`Limits`] (counted before it is read).
+    #[error(transparent)]
+    OverBudget(#[from] BudgetError),
+    /// The render settings and the scene together are over the memory budget.
+    #[error(transparent)]
+    OverLimit(#[from] LimitError),
 }
 
 /// A scene file that could not be read or used.
@@ -144,13 +151,22 @@ pub enum LoadError {
     Scene(#[from] SceneError),
 }
 
-/// How a scene file reaches the mesh files it names.
+/// Counts what a mesh file will need before it is read (the path is already joined to
+/// `base_dir`): the estimate, whether its triangle count is an upper bound, and the largest
+/// file it should read to find out. [`super::budget::estimate_mesh`] for real files.
+pub type EstimateMesh<'a> =
+    &'a dyn Fn(&Path, &FileAccess, u64) -> Result<(MeshEstimate, bool), MeshError>;
+
+/// How a scene file reaches the mesh files it names, and how large a scene it accepts.
 pub struct SceneOptions<'a> {
     /// The folder that `file = ...` paths are relative to (the scene file's folder).
     pub base_dir: PathBuf,
     /// Reads a mesh file (the path is already joined to `base_dir`) and the files it names,
     /// under the policy.
     pub load_mesh: &'a dyn Fn(&Path, &FileAccess) -> Result<MeshData, MeshError>,
+    /// Counts a mesh file's triangles, vertices and textures before `load_mesh` reads it, so
+    /// that a mesh over the [`Limits`] is refused before it is allocated.
+    pub estimate_mesh: EstimateMesh<'a>,
     /// Which files may be read: anywhere, or only inside one root folder.
     pub access: FileAccess,
     /// The largest scene accepted.
@@ -163,9 +179,15 @@ impl SceneOptions<'_> {
         SceneOptions {
             base_dir: base_dir.into(),
             load_mesh: &super::mesh_file::load_mesh_with,
+            estimate_mesh: &super::budget::estimate_mesh,
             access: FileAccess::Anywhere,
             limits: Limits::default(),
         }
+    }
+
+    /// The same options with other limits.
+    pub fn with_limits(self, limits: Limits) -> Self {
+        Self { limits, ..self }
     }
 
     /// Mesh paths relative to `base_dir`, and every file read confined to `root`: `..`,
@@ -186,6 +208,16 @@ impl SceneOptions<'_> {
 /// # Errors
 /// [`LoadError::Read`] when the file cannot be read, [`LoadError::Scene`] when it is invalid.
 pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
+    load_scene_with_limits(path, Limits::default())
+}
+
+/// Reads and validates the scene file at `path` under `limits` (the command line's
+/// `--max-*` flags); mesh files are found relative to it.
+///
+/// # Errors
+/// [`LoadError::Read`] when the file cannot be read, [`LoadError::Scene`] when it is invalid
+/// or over a limit.
+pub fn load_scene_with_limits(path: &Path, limits: Limits) -> Result<Scene, LoadError> {
     let text = std::fs::read_to_string(path).map_err(|source| LoadError::Read {
         path: path.to_owned(),
         source,
@@ -194,7 +226,7 @@ pub fn load_scene(path: &Path) -> Result<Scene, LoadError> {
     Ok(parse_scene_with(
         &text,
         &path.display().to_string(),
-        &SceneOptions::from_files(base_dir),
+        &SceneOptions::from_files(base_dir).with_limits(limits),
     )?)
 }
 
@@ -231,6 +263,7 @@ pub fn parse_scene_with(
         limits: options.limits,
         options,
         warnings: std::cell::RefCell::new(Vec::new()),
+        usage: std::cell::Cell::new(SceneUsage::default()),
     };
     let root = TableReader {
         reader: &reader,
@@ -251,6 +284,8 @@ struct Reader<'a> {
     options: &'a SceneOptions<'a>,
     /// Things the user should know that are not errors (from mesh files).
     warnings: std::cell::RefCell<Vec<String>>,
+    /// What the scene needs so far, against `limits`: the framebuffer, then each mesh.
+    usage: std::cell::Cell<SceneUsage>,
 }
 
 /// One table of the document, with its dotted path for messages.
@@ -287,8 +322,18 @@ impl Reader<'_> {
         ])?;
         let settings = match root.table("render")? {
             Some(table) => self.render_settings(&table)?,
-            None => RenderSettings::default(),
+            None => {
+                let settings = RenderSettings::default();
+                self.limits
+                    .check_memory(&settings, 0)
+                    .map_err(|error| root.error_at("render", SceneErrorKind::OverLimit(error)))?;
+                settings
+            }
         };
+        self.usage.set(SceneUsage {
+            image_bytes: super::budget::framebuffer_bytes(settings.width, settings.height),
+            ..SceneUsage::default()
+        });
         let camera = match root.table("camera")? {
             Some(table) => self.camera(&table)?,
             None => return Err(root.missing("camera")),
@@ -315,6 +360,7 @@ impl Reader<'_> {
         }
         let mut scene = Scene::new(settings, camera, ambient, lights, materials, objects);
         scene.warnings = self.warnings.take();
+        scene.resident_bytes = self.usage.get().scene_bytes;
         Ok(scene)
     }
 
@@ -332,13 +378,13 @@ impl Reader<'_> {
         ])?;
         let defaults = RenderSettings::default();
         let limits = &self.limits;
-        let width = table.integer_in("width", 1, limits.max_dimension)?;
-        let height = table.integer_in("height", 1, limits.max_dimension)?;
+        let width = table.integer_limited("width", 1, limits.max_dimension, "--max-size")?;
+        let height = table.integer_limited("height", 1, limits.max_dimension, "--max-size")?;
         let settings = RenderSettings {
             width: width.unwrap_or(defaults.width),
             height: height.unwrap_or(defaults.height),
             samples: table
-                .integer_in("samples", 1, limits.max_samples)?
+                .integer_limited("samples", 1, limits.max_samples, "--max-samples")?
                 .unwrap_or(defaults.samples),
             model: table
                 .choice(
@@ -357,7 +403,7 @@ impl Reader<'_> {
                 .unwrap_or(defaults.viewer),
             shadows: table.boolean("shadows")?.unwrap_or(defaults.shadows),
             max_depth: table
-                .integer_in("max_depth", 0, limits.max_depth)?
+                .integer_limited("max_depth", 0, limits.max_depth, "--max-depth")?
                 .unwrap_or(defaults.max_depth),
             background: table
                 .non_negative_color("background")?
@@ -369,16 +415,13 @@ impl Reader<'_> {
                 )?
                 .unwrap_or(defaults.encoding),
         };
-        if let Err(error) = limits.check(&settings) {
-            let key = if width.is_some() { "width" } else { "height" };
-            return Err(table.error_at(
-                key,
-                SceneErrorKind::OutOfRange {
-                    value: error.value.to_string(),
-                    allowed: error.allowed,
-                },
-            ));
-        }
+        // Each value is in its range (read above); what is left is width × height and the
+        // framebuffer's memory.
+        let key = if width.is_some() { "width" } else { "height" };
+        limits
+            .check(&settings)
+            .and_then(|()| limits.check_memory(&settings, 0))
+            .map_err(|error| table.error_at(key, SceneErrorKind::OverLimit(error)))?;
         Ok(settings)
     }
 
@@ -659,6 +702,16 @@ impl Reader<'_> {
             .access
             .check(&path)
             .map_err(|error| mesh_error(error.to_string()))?;
+        // Counted before it is read: a mesh over the limits is refused before its arrays
+        // are allocated. A file larger than the budget is not even opened.
+        let mut usage = self.usage.get();
+        let (estimate, upper_bound) =
+            (self.options.estimate_mesh)(&path, &self.options.access, self.limits.max_memory_bytes)
+                .map_err(|error| mesh_error(error.to_string()))?;
+        usage
+            .add_mesh(Path::new(file), &estimate, upper_bound, &self.limits)
+            .map_err(|error| table.error_at("file", SceneErrorKind::OverBudget(error)))?;
+        self.usage.set(usage);
         let data = (self.options.load_mesh)(&path, &self.options.access)
             .map_err(|error| mesh_error(error.to_string()))?;
         let file_materials = match scene_material {
@@ -896,6 +949,20 @@ impl<'r, 'i> TableReader<'r, 'i> {
         }
     }
 
+    /// [`TableReader::integer_in`] for a value bounded by one of the [`Limits`]: a value over
+    /// the maximum names `flag`, which raises it.
+    fn integer_limited(&self, key: &str, min: u32, max: u32, flag: &str) -> Result<Option<u32>> {
+        self.integer_in(key, min, max).map_err(|mut error| {
+            if let SceneErrorKind::OutOfRange { value, allowed } = &mut error.kind {
+                let over = value.parse::<i128>().is_ok_and(|v| v > i128::from(max));
+                if over {
+                    *allowed += &crate::scene::raise_hint(flag);
+                }
+            }
+            error
+        })
+    }
+
     fn integer_in(&self, key: &str, min: u32, max: u32) -> Result<Option<u32>> {
         let Some(value) = self.value(key) else {
             return Ok(None);
@@ -1117,6 +1184,7 @@ mod tests {
         let options = SceneOptions {
             base_dir: PathBuf::from("meshes"),
             load_mesh: &sphere_mesh,
+            estimate_mesh: &|_, _, _| Ok((MeshEstimate::default(), false)),
             access: FileAccess::Anywhere,
             limits: Limits::default(),
         };
