@@ -3,6 +3,9 @@
 use std::path::PathBuf;
 
 use clap::{Parser, Subcommand, ValueEnum};
+use phong::io::budget::parse_byte_size;
+use phong::scene::Limits;
+use phong::texture::MAX_TEXTURE_SIZE;
 
 /// Render scenes of the classic illumination model (ambient, Lambert diffuse, Phong and
 /// Blinn-Phong specular) exactly, and check scene files.
@@ -40,14 +43,14 @@ pub struct RenderArgs {
     /// Output image: .png, .pfm or .exr [default: the scene's name with .png, or phong.png]
     #[arg(short, long, value_name = "OUT")]
     pub output: Option<PathBuf>,
-    /// Image width in pixels (1..=16384), instead of render.width.
-    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    /// Image width in pixels (1..=16384, or up to --max-size), instead of render.width.
+    #[arg(long, value_name = "W", value_parser = clap::value_parser!(u32).range(1..))]
     pub width: Option<u32>,
-    /// Image height in pixels (1..=16384), instead of render.height.
-    #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..=16384))]
+    /// Image height in pixels (1..=16384, or up to --max-size), instead of render.height.
+    #[arg(long, value_name = "H", value_parser = clap::value_parser!(u32).range(1..))]
     pub height: Option<u32>,
-    /// Primary rays per pixel (1..=4096), instead of render.samples.
-    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=4096))]
+    /// Primary rays per pixel (1..=4096, or up to --max-samples), instead of render.samples.
+    #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..))]
     pub samples: Option<u32>,
     /// Specular model, instead of render.model.
     #[arg(long, value_enum)]
@@ -68,6 +71,66 @@ pub struct RenderArgs {
     /// specular, mirror, emission, normal, depth, shadow, lights, gates, comma-separated.
     #[arg(long, value_name = "LIST", value_delimiter = ',')]
     pub aov: Vec<String>,
+    /// The largest scene accepted.
+    #[command(flatten)]
+    pub limits: LimitArgs,
+}
+
+/// The `--max-*` flags: the largest scene a command accepts (docs/limits.md). A scene over
+/// one of them fails before it is loaded or rendered, and the message names the flag.
+#[derive(Debug, clap::Args)]
+#[command(next_help_heading = "Limits (docs/limits.md)")]
+pub struct LimitArgs {
+    /// Largest image width or height, in pixels.
+    #[arg(long, value_name = "PIXELS", default_value_t = Limits::default().max_dimension,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_size: u32,
+    /// Largest width × height, in pixels.
+    #[arg(long, value_name = "PIXELS", default_value_t = Limits::default().max_pixels,
+          value_parser = clap::value_parser!(u64).range(1..))]
+    pub max_pixels: u64,
+    /// Largest render.samples.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_samples,
+          value_parser = clap::value_parser!(u32).range(1..))]
+    pub max_samples: u32,
+    /// Largest render.max_depth (mirror bounces).
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_depth)]
+    pub max_depth: u32,
+    /// Most triangles in all the scene's meshes together, counted from each file before it
+    /// is read.
+    #[arg(long, value_name = "N", default_value_t = Limits::default().max_triangles)]
+    pub max_triangles: u64,
+    /// Memory budget: the estimated framebuffer, meshes (file, arrays, BVH) and textures
+    /// together, checked before loading. Bytes, or with K, M, G, T (powers of 1024): 512M,
+    /// 4G, 4GiB.
+    #[arg(long, value_name = "SIZE", default_value = "4GiB",
+          value_parser = parse_memory)]
+    pub max_memory: u64,
+    /// Largest texture width or height, in texels, read from its header before decoding
+    /// (at most 16384).
+    #[arg(long, value_name = "TEXELS", default_value_t = Limits::default().max_texture_dimension,
+          value_parser = clap::value_parser!(u32).range(1..=i64::from(MAX_TEXTURE_SIZE)))]
+    pub max_texture: u32,
+}
+
+impl LimitArgs {
+    /// The library's [`Limits`] these flags give.
+    pub fn limits(&self) -> Limits {
+        Limits {
+            max_dimension: self.max_size,
+            max_pixels: self.max_pixels,
+            max_samples: self.max_samples,
+            max_depth: self.max_depth,
+            max_triangles: self.max_triangles,
+            max_memory_bytes: self.max_memory,
+            max_texture_dimension: self.max_texture,
+        }
+    }
+}
+
+/// `--max-memory`: a byte size (`phong::io::budget::parse_byte_size`).
+fn parse_memory(text: &str) -> Result<u64, String> {
+    parse_byte_size(text).map_err(|error| error.to_string())
 }
 
 /// Flags of `phong explain`.
@@ -81,6 +144,9 @@ pub struct ExplainArgs {
     /// Print the explanation as JSON (schema: docs/explain-json.md).
     #[arg(long)]
     pub json: bool,
+    /// The largest scene accepted.
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 /// Flags of `phong plot`.
@@ -130,6 +196,9 @@ pub struct RowArgs {
     /// Output: .png or .svg.
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+    /// The largest scene accepted.
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 /// Flags of `phong sweep`.
@@ -148,6 +217,9 @@ pub struct SweepArgs {
     /// The contact sheet: .png.
     #[arg(short, long, value_name = "OUT")]
     pub output: PathBuf,
+    /// The largest scene accepted (by each image of the sheet).
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 /// Flags of `phong check`.
@@ -155,6 +227,9 @@ pub struct SweepArgs {
 pub struct CheckArgs {
     /// The scene file to validate.
     pub scene: PathBuf,
+    /// The largest scene accepted.
+    #[command(flatten)]
+    pub limits: LimitArgs,
 }
 
 /// `--model`.

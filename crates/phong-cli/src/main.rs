@@ -18,9 +18,9 @@ use clap::Parser;
 
 use args::{CheckArgs, Cli, Command, ExplainArgs, ModelArg, PlotCommand, RenderArgs, ViewerArg};
 use phong::aov::{Aov, render_aovs};
-use phong::io::scene_file::{load_scene, parse_scene};
+use phong::io::scene_file::{SceneOptions, load_scene_with_limits, parse_scene_with};
 use phong::render::{RenderControl, render};
-use phong::scene::{Limits, RenderOverrides, Scene};
+use phong::scene::{RenderOverrides, Scene};
 use phong::{SpecularModel, Viewer, output};
 
 /// The scene rendered when no scene file is given: a row of spheres from dull to shiny.
@@ -63,12 +63,17 @@ fn error_chain(error: &anyhow::Error) -> String {
 }
 
 fn run_render(args: &RenderArgs) -> Result<()> {
+    let limits = args.limits.limits();
     let mut scene = match &args.scene {
-        Some(path) => load_scene(path)?,
-        None => parse_scene(BUILTIN_SCENE, "<built-in scene>")?,
+        Some(path) => load_scene_with_limits(path, limits)?,
+        None => parse_scene_with(
+            BUILTIN_SCENE,
+            "<built-in scene>",
+            &SceneOptions::from_files("").with_limits(limits),
+        )?,
     };
     scene
-        .apply_overrides(&overrides(args), &Limits::default())
+        .apply_overrides(&overrides(args), &limits)
         .context("a command-line flag is out of range")?;
     print_warnings(&scene);
     let output = args
@@ -179,7 +184,7 @@ fn write_with_aovs(
 }
 
 fn run_explain(args: &ExplainArgs) -> Result<()> {
-    let scene = load_scene(&args.scene)?;
+    let scene = load_scene_with_limits(&args.scene, args.limits.limits())?;
     let (x, y) = parse_pixel(&args.pixel)?;
     let settings = &scene.settings;
     let explanation = phong::explain::explain_pixel(&scene, x, y).with_context(|| {
@@ -206,7 +211,7 @@ fn parse_pixel(text: &str) -> Result<(u32, u32)> {
 }
 
 fn run_check(args: &CheckArgs) -> Result<()> {
-    let scene: Scene = load_scene(&args.scene)?;
+    let scene: Scene = load_scene_with_limits(&args.scene, args.limits.limits())?;
     print_warnings(&scene);
     println!("{}", report::describe(&args.scene, &scene));
     Ok(())

@@ -15,7 +15,7 @@ use plotters::prelude::*;
 use crate::args::{LobeArgs, ModelArg, RowArgs};
 use phong::aov::pixel_terms;
 use phong::image::{EncodeError, Framebuffer};
-use phong::io::scene_file::load_scene;
+use phong::io::scene_file::load_scene_with_limits;
 use phong::output;
 
 /// DejaVu Sans (licence: assets/DejaVuSans-LICENSE.txt).
@@ -325,7 +325,7 @@ fn row_figure<DB: DrawingBackend>(
 
 /// `phong plot row`.
 pub fn run_row(args: &RowArgs) -> Result<()> {
-    let scene = load_scene(&args.scene)?;
+    let scene = load_scene_with_limits(&args.scene, args.limits.limits())?;
     let settings = &scene.settings;
     if args.y >= settings.height {
         bail!(

@@ -16,7 +16,7 @@ use crate::args::SweepArgs;
 use crate::plot::{FAMILY, register_font, save_rgb};
 use phong::io::scene_file::{SceneOptions, parse_scene_with};
 use phong::render::{RenderControl, render};
-use phong::scene::{Limits, RenderOverrides};
+use phong::scene::RenderOverrides;
 
 /// One `--set`: a dotted key and the values it takes.
 #[derive(Clone, Debug, PartialEq)]
@@ -197,7 +197,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
         let mut scene = parse_scene_with(
             &document.to_string(),
             &format!("{name} (with {})", label.join(", ")),
-            &SceneOptions::from_files(base_dir.clone()),
+            &SceneOptions::from_files(base_dir.clone()).with_limits(args.limits.limits()),
         )?;
         if let Some(width) = args.width {
             let aspect = f64::from(scene.settings.height) / f64::from(scene.settings.width);
@@ -208,7 +208,7 @@ pub fn run_sweep(args: &SweepArgs) -> Result<()> {
                     height: Some(height),
                     ..RenderOverrides::default()
                 },
-                &Limits::default(),
+                &args.limits.limits(),
             )?;
         }
         let (image, _) = render(&scene, RenderControl::default())?;
