@@ -112,11 +112,12 @@ fn quads_ply(faces: usize) -> Vec<u8> {
             bytes.extend(c.to_le_bytes());
         }
     }
+    // Each face: the count 4, then the indices 0, 1, 2, 3.
+    let face: Vec<u8> = std::iter::once(4u8)
+        .chain([0i32, 1, 2, 3].iter().flat_map(|index| index.to_le_bytes()))
+        .collect();
     for _ in 0..faces {
-        bytes.push(4);
-        for index in [0i32, 1, 2, 3] {
-            bytes.extend(index.to_le_bytes());
-        }
+        bytes.extend_from_slice(&face);
     }
     bytes
 }

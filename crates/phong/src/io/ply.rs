@@ -2138,11 +2138,12 @@ end_header
             property list uchar int vertex_indices\nend_header\n"
             .to_vec();
         bytes.extend(std::iter::repeat_n(0u8, 4 * 12));
+        // Each face: the count 4, then the indices 0, 1, 2, 3.
+        let face: Vec<u8> = std::iter::once(4u8)
+            .chain([0i32, 1, 2, 3].iter().flat_map(|index| index.to_le_bytes()))
+            .collect();
         for _ in 0..1000 {
-            bytes.push(4);
-            for index in [0i32, 1, 2, 3] {
-                bytes.extend(index.to_le_bytes());
-            }
+            bytes.extend_from_slice(&face);
         }
         let counts = count(&bytes, Path::new("q.ply")).unwrap();
         assert_eq!(counts.vertices, 4);
