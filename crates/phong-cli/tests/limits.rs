@@ -375,3 +375,21 @@ fn explain_and_plot_row_honour_the_limits_too() {
         .stderr(predicate::str::contains("--max-pixels"));
     assert!(workspace.outputs().is_empty());
 }
+
+#[test]
+fn a_ply_header_that_promises_billions_of_faces_is_refused_before_room_is_reserved() {
+    // The header says 4,000,000,000 faces and the data holds none: the parser would reserve
+    // room for the promise (48 GB of indices), so the count takes it at its word.
+    let workspace = Workspace::new(&scene("", &mesh_object("huge.ply")));
+    workspace.write(
+        "huge.ply",
+        b"ply\nformat binary_little_endian 1.0\nelement vertex 0\nproperty float x\n\
+          property float y\nproperty float z\nelement face 4000000000\n\
+          property list uchar int vertex_indices\nend_header\n",
+    );
+    workspace.assert_refused(
+        &[],
+        "scene.toml:12:8: objects[0].file: huge.ply has 4,000,000,000 triangles, over the \
+         limit of 50,000,000; raise it with --max-triangles",
+    );
+}

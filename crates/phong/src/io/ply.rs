@@ -1443,12 +1443,26 @@ pub(crate) struct PlyCounts {
 
 /// Counts the vertices and triangles of a PLY file from its header and a walk over the
 /// face records that reads only their list counts: one pass, no allocation per record.
-/// Where the data is cut short or malformed the count stops there (the parser reports it).
+/// Where the data is cut short or malformed the walk stops there (the parser reports it).
+/// The triangles are at least the header's face count: a header may promise more faces
+/// than the data holds, and the parser reserves room for the promise.
 ///
 /// # Errors
 /// The header's errors, exactly as [`parse_ply`] reports them.
 pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
     let header = Header::parse(bytes, path)?;
+    let mut counts = walk_records(&header, bytes);
+    let promised = header
+        .elements
+        .iter()
+        .find(|e| e.name == "face")
+        .map_or(0, |e| e.count as u64);
+    counts.triangles = counts.triangles.max(promised);
+    Ok(counts)
+}
+
+/// The counts of [`count`] from the records present in the data.
+fn walk_records(header: &Header, bytes: &[u8]) -> PlyCounts {
     let mut counts = PlyCounts::default();
     if let Some(vertex) = header.elements.iter().find(|e| e.name == "vertex") {
         counts.vertices = vertex.count as u64;
@@ -1476,7 +1490,7 @@ pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
                 let wanted = element.name == "face";
                 for _ in 0..element.count {
                     let Some(line) = lines.next() else {
-                        return Ok(counts);
+                        return counts;
                     };
                     if !wanted {
                         continue;
@@ -1532,7 +1546,7 @@ pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
                             PropertyType::Scalar(ty) => at += ty.size(),
                             PropertyType::List { count, item } => {
                                 let Some(k) = decode_at(bytes, at, count, big) else {
-                                    return Ok(counts);
+                                    return counts;
                                 };
                                 let items = if k > 0.0 { k as usize } else { 0 };
                                 at = at
@@ -1541,7 +1555,7 @@ pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
                                 // A list that runs past the end of the file is not there:
                                 // its count (perhaps garbage) adds nothing.
                                 if at > bytes.len() {
-                                    return Ok(counts);
+                                    return counts;
                                 }
                                 if is_vertex_list(element, property) {
                                     counts.triangles += corners_to_triangles(k);
@@ -1553,7 +1567,7 @@ pub(crate) fn count(bytes: &[u8], path: &Path) -> Result<PlyCounts, MeshError> {
             }
         }
     }
-    Ok(counts)
+    counts
 }
 
 #[cfg(test)]
@@ -2159,14 +2173,28 @@ end_header
     }
 
     #[test]
-    fn a_cut_off_binary_list_adds_no_triangles_to_the_count() {
-        // One face whose count byte says 200 corners, but the file ends after the count.
+    fn a_cut_off_binary_list_counts_no_more_than_the_header_promises() {
+        // One face whose count byte says 200 corners (198 triangles), but the file ends after
+        // the count: the header's 1 face is what is counted.
         let mut bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\n\
             property float x\nproperty float y\nproperty float z\nelement face 1\n\
             property list uchar int vertex_indices\nend_header\n"
             .to_vec();
         bytes.push(200);
-        assert_eq!(count(&bytes, Path::new("c.ply")).unwrap().triangles, 0);
+        assert_eq!(count(&bytes, Path::new("c.ply")).unwrap().triangles, 1);
+    }
+
+    #[test]
+    fn a_header_that_promises_more_faces_than_the_data_holds_is_counted_by_its_promise() {
+        // `element face 4000000000` over no data: the parser would reserve room for 4e9
+        // triangles, so the count says 4e9 and the budget refuses the file.
+        let bytes = b"ply\nformat binary_little_endian 1.0\nelement vertex 0\n\
+            property float x\nproperty float y\nproperty float z\nelement face 4000000000\n\
+            property list uchar int vertex_indices\nend_header\n";
+        assert_eq!(
+            count(bytes, Path::new("h.ply")).unwrap().triangles,
+            4_000_000_000
+        );
     }
 
     #[test]
