@@ -793,4 +793,40 @@ mod tests {
             "{error}"
         );
     }
+
+    #[test]
+    fn a_gltf_is_counted_from_its_accessors_once_per_node_without_reading_its_buffer() {
+        // One unindexed triangle (3 positions) used by two nodes: 2 triangles, 6 vertices.
+        // The buffer file does not exist: only its byteLength, 36, is counted.
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("t.gltf");
+        let json = r#"{"asset":{"version":"2.0"},
+            "buffers":[{"uri":"t.bin","byteLength":36}],
+            "bufferViews":[{"buffer":0,"byteLength":36}],
+            "accessors":[{"bufferView":0,"componentType":5126,"count":3,"type":"VEC3",
+                          "min":[0,0,0],"max":[1,1,0]}],
+            "meshes":[{"primitives":[{"attributes":{"POSITION":0}}]}],
+            "nodes":[{"mesh":0},{"mesh":0,"translation":[2,0,0]}],
+            "scenes":[{"nodes":[0,1]}]}"#;
+        std::fs::write(&path, json).unwrap();
+        let (estimate, upper_bound) =
+            estimate_mesh(&path, &FileAccess::Anywhere, u64::MAX).unwrap();
+        assert!(!upper_bound);
+        assert_eq!(estimate.triangles, 2);
+        assert_eq!(estimate.vertices, 6);
+        assert_eq!(estimate.file_bytes, json.len() as u64 + 36);
+    }
+
+    #[test]
+    fn a_file_larger_than_the_budget_is_not_read() {
+        // 100 bytes of garbage with a budget of 10: the estimate is the file's size alone,
+        // and nothing is parsed (garbage would otherwise be a PLY header error).
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("g.ply");
+        std::fs::write(&path, [b'x'; 100]).unwrap();
+        let (estimate, _) = estimate_mesh(&path, &FileAccess::Anywhere, 10).unwrap();
+        assert_eq!(estimate.file_bytes, 100);
+        assert_eq!(estimate.triangles, 0);
+        assert!(estimate_mesh(&path, &FileAccess::Anywhere, 1000).is_err());
+    }
 }
