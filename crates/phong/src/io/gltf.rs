@@ -68,6 +68,23 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, MeshError> {
 /// is not finite or the node hierarchy has a cycle; [`MeshError::Empty`] when the scene
 /// holds no triangles.
 pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
+    parse_gltf_from(bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
+}
+
+/// Parses a self-contained glTF file held in memory: its buffers and images must be
+/// embedded (`data:` URIs, or the GLB's binary chunk), and no file is ever read, so it is
+/// safe on input from strangers; `path` only names the file in errors.
+///
+/// # Errors
+///
+/// Those of [`parse_gltf`]; a buffer or image given by a file URI is
+/// [`MeshError::Malformed`].
+pub fn parse_gltf_embedded(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
+    parse_gltf_from(bytes, path, None)
+}
+
+/// [`parse_gltf`] with the folder that relative URIs are read from, or `None` to read none.
+fn parse_gltf_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<MeshData, MeshError> {
     let malformed = |message: String| MeshError::Malformed {
         path: path.to_path_buf(),
         place: MeshPlace::File,
@@ -75,10 +92,9 @@ pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
     };
     let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(bytes)
         .map_err(|e| malformed(format!("not a valid glTF file: {e}")))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = ::gltf::import_buffers(&document, Some(base), blob)
+    let buffers = ::gltf::import_buffers(&document, base, blob)
         .map_err(|e| malformed(format!("cannot load a buffer: {e}")))?;
-    let images = ::gltf::import_images(&document, Some(base), &buffers)
+    let images = ::gltf::import_images(&document, base, &buffers)
         .map_err(|e| malformed(format!("cannot load an image: {e}")))?;
 
     let mut mesh = MeshData::default();
@@ -994,5 +1010,19 @@ mod tests {
     fn a_missing_file_is_a_read_error() {
         let error = load_gltf(Path::new("no/such/scene.glb")).unwrap_err();
         assert!(matches!(error, MeshError::Read { .. }), "{error}");
+    }
+
+    #[test]
+    fn the_embedded_reader_refuses_a_buffer_in_a_file() {
+        // `data.bin` exists next to the named file, so only the policy can stop the read.
+        let folder = tempfile::tempdir().unwrap();
+        std::fs::write(folder.path().join("data.bin"), [0u8; 4]).unwrap();
+        let json = r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data.bin","byteLength":4}]}"#;
+        let error =
+            parse_gltf_embedded(json.as_bytes(), &folder.path().join("t.gltf")).unwrap_err();
+        assert!(
+            error.to_string().contains("cannot load a buffer"),
+            "{error}"
+        );
     }
 }

@@ -11,7 +11,7 @@ pub mod obj;
 pub mod ply;
 pub mod scene_file;
 
-pub use self::gltf::{load_gltf, parse_gltf};
+pub use self::gltf::{load_gltf, parse_gltf, parse_gltf_embedded};
 pub use location::Location;
 pub use mesh_error::{MeshError, MeshPlace};
 pub use mtl::{MtlLibrary, load_mtl, parse_mtl};
