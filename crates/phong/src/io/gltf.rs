@@ -90,8 +90,8 @@ fn parse_gltf_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mes
         place: MeshPlace::File,
         message,
     };
-    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(bytes)
-        .map_err(|e| malformed(format!("not a valid glTF file: {e}")))?;
+    let ::gltf::Gltf { document, blob } =
+        read_document(bytes).map_err(|e| malformed(format!("not a valid glTF file: {e}")))?;
     let buffers = ::gltf::import_buffers(&document, base, blob)
         .map_err(|e| malformed(format!("cannot load a buffer: {e}")))?;
     let images = ::gltf::import_images(&document, base, &buffers)
@@ -141,6 +141,69 @@ fn parse_gltf_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mes
         mesh.material_indices.clear();
     }
     Ok(mesh)
+}
+
+/// Parses and validates the JSON (or GLB) of a glTF file, refusing first the files on which
+/// the `gltf` crate (1.4) would panic instead of reporting an error: its validator indexes the
+/// accessors with a primitive's `POSITION` before checking that index, and its importer
+/// unwraps the percent-decoding of a relative URI, which fails when the bytes are not UTF-8.
+pub(crate) fn read_document(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
+    let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    let json = gltf.document.as_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&::gltf::json::validation::Checked::Valid(
+                    ::gltf::json::mesh::Semantic::Positions,
+                ));
+            if let Some(index) = position
+                && index.value() >= json.accessors.len()
+            {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes.POSITION: accessor {} does not exist",
+                    index.value()
+                ));
+            }
+        }
+    }
+    let buffer_uris = json.buffers.iter().filter_map(|b| b.uri.as_deref());
+    let image_uris = json.images.iter().filter_map(|i| i.uri.as_deref());
+    for uri in buffer_uris.chain(image_uris) {
+        if !uri.contains(':') && String::from_utf8(percent_decoded(uri)).is_err() {
+            return Err(format!(
+                "the URI \"{uri}\" does not percent-decode to UTF-8 text"
+            ));
+        }
+    }
+    let ::gltf::Gltf { document, blob } = gltf;
+    let document = ::gltf::Document::from_json(document.into_json()).map_err(|e| e.to_string())?;
+    Ok(::gltf::Gltf { document, blob })
+}
+
+/// The bytes of a URI with each `%` and two hex digits replaced by the byte they spell (other
+/// `%` signs stay), as the `gltf` crate decodes a relative URI.
+fn percent_decoded(uri: &str) -> Vec<u8> {
+    let hex = |b: u8| char::from(b).to_digit(16).map(|d| d as u8);
+    let bytes = uri.as_bytes();
+    let mut decoded = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let escaped = (bytes[i] == b'%')
+            .then(|| Some((hex(*bytes.get(i + 1)?)?, hex(*bytes.get(i + 2)?)?)))
+            .flatten();
+        match escaped {
+            Some((high, low)) => {
+                decoded.push(high << 4 | low);
+                i += 3;
+            }
+            None => {
+                decoded.push(bytes[i]);
+                i += 1;
+            }
+        }
+    }
+    decoded
 }
 
 /// The nodes to start from: the default scene's, else every scene's, else every node that

@@ -63,7 +63,7 @@ fn check_gltf_references(bytes: &[u8], path: &Path, access: &FileAccess) -> Resu
         return Ok(());
     }
     // A document that does not parse is left for the loader to report.
-    let Ok(gltf) = ::gltf::Gltf::from_slice(bytes) else {
+    let Ok(gltf) = super::gltf::read_document(bytes) else {
         return Ok(());
     };
     let folder = path.parent().unwrap_or(Path::new(""));

@@ -1,0 +1,53 @@
+//! Every input the fuzzers (`fuzz/`, see FUZZING.md) found to crash, hang or exhaust memory,
+//! fed to the public API exactly as found: each must now give a clear error (or a correct
+//! result), never a panic.
+
+use std::path::Path;
+
+use phong::io::{MeshError, MeshPlace, parse_gltf, parse_gltf_embedded};
+
+/// The bytes of a file under `tests/fuzz-regressions/`.
+fn regression(name: &str) -> Vec<u8> {
+    let path = Path::new(env!("CARGO_MANIFEST_DIR"))
+        .join("tests/fuzz-regressions")
+        .join(name);
+    std::fs::read(&path).unwrap_or_else(|e| panic!("{}: {e}", path.display()))
+}
+
+/// The message of a `Malformed` error for the whole file, or a panic naming what came instead.
+fn malformed_message(result: Result<phong::mesh::MeshData, MeshError>) -> String {
+    match result {
+        Err(MeshError::Malformed {
+            place: MeshPlace::File,
+            message,
+            ..
+        }) => message,
+        other => panic!("expected a malformed-file error, got {other:?}"),
+    }
+}
+
+#[test]
+fn a_gltf_primitive_whose_position_accessor_does_not_exist_is_an_error() {
+    // Found by the gltf target: the primitive's POSITION is accessor 0 but the mutated file
+    // has no `accessors` array; gltf-json 1.4's validator indexed it and panicked.
+    let bytes = regression("gltf-position-accessor-missing.gltf");
+    let message = malformed_message(parse_gltf_embedded(&bytes, Path::new("fuzz.gltf")));
+    assert!(
+        message.contains("POSITION: accessor 0 does not exist"),
+        "{message}"
+    );
+}
+
+#[test]
+fn a_gltf_buffer_uri_that_percent_decodes_to_invalid_utf8_is_an_error() {
+    // `%ff` decodes to the byte 0xFF, which is not UTF-8; the gltf crate's importer unwrapped
+    // that decoding and panicked. Both entry points (with and without a folder) refuse it.
+    let bytes = regression("gltf-uri-not-utf8.gltf");
+    for result in [
+        parse_gltf(&bytes, Path::new("/nonexistent/fuzz.gltf")),
+        parse_gltf_embedded(&bytes, Path::new("fuzz.gltf")),
+    ] {
+        let message = malformed_message(result);
+        assert!(message.contains("\"%ff\""), "{message}");
+    }
+}
