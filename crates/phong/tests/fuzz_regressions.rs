@@ -51,3 +51,16 @@ fn a_gltf_buffer_uri_that_percent_decodes_to_invalid_utf8_is_an_error() {
         assert!(message.contains("\"%ff\""), "{message}");
     }
 }
+
+#[test]
+fn a_glb_whose_header_length_is_shorter_than_the_header_is_an_error() {
+    // Found by the gltf target: `glTF`, version 2, then a total length of 0; the gltf crate
+    // computed `length − 12` and overflowed (a panic with overflow checks, as in tests).
+    let bytes = regression("glb-length-below-header.glb");
+    assert_eq!(&bytes[..12], b"glTF\x02\x00\x00\x00\x00\x00\x00\x00");
+    let message = malformed_message(parse_gltf_embedded(&bytes, Path::new("fuzz.glb")));
+    assert!(
+        message.contains("a length of 0 bytes, less than the 12 of the header"),
+        "{message}"
+    );
+}

@@ -146,8 +146,20 @@ fn parse_gltf_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<Mes
 /// Parses and validates the JSON (or GLB) of a glTF file, refusing first the files on which
 /// the `gltf` crate (1.4) would panic instead of reporting an error: its validator indexes the
 /// accessors with a primitive's `POSITION` before checking that index, and its importer
-/// unwraps the percent-decoding of a relative URI, which fails when the bytes are not UTF-8.
+/// unwraps the percent-decoding of a relative URI, which fails when the bytes are not UTF-8;
+/// and its GLB reader subtracts the 12-byte header from the file length the header states,
+/// which overflows (a panic where overflow is checked) when that length is less than 12.
 pub(crate) fn read_document(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
+    if let Some(&[_, _, _, _, l0, l1, l2, l3]) =
+        bytes.strip_prefix(b"glTF").and_then(|h| h.get(..8))
+    {
+        let length = u32::from_le_bytes([l0, l1, l2, l3]);
+        if length < 12 {
+            return Err(format!(
+                "the GLB header gives a length of {length} bytes, less than the 12 of the header itself"
+            ));
+        }
+    }
     let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
     let json = gltf.document.as_json();
     for (m, mesh) in json.meshes.iter().enumerate() {
