@@ -64,3 +64,16 @@ fn a_glb_whose_header_length_is_shorter_than_the_header_is_an_error() {
         "{message}"
     );
 }
+
+#[test]
+fn a_gltf_texcoord_accessor_of_unsigned_int_is_an_error() {
+    // Found by the gltf target: the GLB seed with TEXCOORD_0's componentType mutated to 5125
+    // (UNSIGNED_INT), which glTF does not allow for texture coordinates; the gltf crate's
+    // reader reached `unreachable!`.
+    let bytes = regression("glb-texcoord-unsigned-int.glb");
+    let message = malformed_message(parse_gltf_embedded(&bytes, Path::new("fuzz.glb")));
+    assert!(
+        message.contains("TexCoords(0) (accessor 2) has components of type U32"),
+        "{message}"
+    );
+}

@@ -218,6 +218,41 @@ fn percent_decoded(uri: &str) -> Vec<u8> {
     decoded
 }
 
+/// The `gltf` crate's validator does not check the component types of the indices, texture
+/// coordinates and colours, and its readers hit `unreachable!` on one they do not take (a
+/// `TEXCOORD_0` of `UNSIGNED_INT`, say): such a primitive is refused here first.
+fn check_component_types(primitive: &::gltf::Primitive<'_>) -> Result<(), String> {
+    use ::gltf::accessor::DataType::{F32, U8, U16, U32};
+    use ::gltf::accessor::Dimensions::{Vec3, Vec4};
+    let refuse = |what: &str, accessor: &::gltf::Accessor<'_>| {
+        Err(format!(
+            "{what} (accessor {}) has components of type {:?} in {:?}, which glTF does not allow there",
+            accessor.index(),
+            accessor.data_type(),
+            accessor.dimensions()
+        ))
+    };
+    if let Some(indices) = primitive.indices()
+        && !matches!(indices.data_type(), U8 | U16 | U32)
+    {
+        return refuse("the indices", &indices);
+    }
+    for (semantic, accessor) in primitive.attributes() {
+        let allowed = match semantic {
+            ::gltf::Semantic::TexCoords(_) => matches!(accessor.data_type(), U8 | U16 | F32),
+            ::gltf::Semantic::Colors(_) => {
+                matches!(accessor.data_type(), U8 | U16 | F32)
+                    && matches!(accessor.dimensions(), Vec3 | Vec4)
+            }
+            _ => true,
+        };
+        if !allowed {
+            return refuse(&format!("the attribute {semantic:?}"), &accessor);
+        }
+    }
+    Ok(())
+}
+
 /// The nodes to start from: the default scene's, else every scene's, else every node that
 /// is no other node's child.
 fn root_nodes(document: &::gltf::Document) -> Vec<::gltf::Node<'_>> {
@@ -401,6 +436,7 @@ impl Walker<'_> {
             self.skipped_primitives += 1;
             return Ok(());
         }
+        check_component_types(primitive)?;
         let buffers = self.buffers;
         let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(|data| &data[..]));
         let mesh = &mut *self.mesh;
