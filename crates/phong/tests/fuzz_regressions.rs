@@ -77,3 +77,15 @@ fn a_gltf_texcoord_accessor_of_unsigned_int_is_an_error() {
         "{message}"
     );
 }
+
+#[test]
+fn a_gltf_indices_accessor_with_no_elements_is_an_error() {
+    // Found by the gltf target: the GLB seed with the indices accessor's `count` mutated to 0;
+    // the gltf crate's accessor iterator computed `count − 1` and overflowed.
+    let bytes = regression("glb-accessor-count-zero.glb");
+    let message = malformed_message(parse_gltf_embedded(&bytes, Path::new("fuzz.glb")));
+    assert!(
+        message.contains("the indices (accessor 4) has no elements"),
+        "{message}"
+    );
+}

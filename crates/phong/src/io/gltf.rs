@@ -232,14 +232,41 @@ fn check_component_types(primitive: &::gltf::Primitive<'_>) -> Result<(), String
             accessor.dimensions()
         ))
     };
-    if let Some(indices) = primitive.indices()
-        && !matches!(indices.data_type(), U8 | U16 | U32)
-    {
-        return refuse("the indices", &indices);
+    // Its accessor iterator also computes `offset + stride · (count − 1)`, which overflows for
+    // an empty accessor, and asserts (in debug builds) a stride no shorter than an element.
+    let usable = |accessor: &::gltf::Accessor<'_>| {
+        accessor.count() > 0
+            && accessor
+                .view()
+                .and_then(|view| view.stride())
+                .is_none_or(|stride| stride >= accessor.size())
+    };
+    let unusable = |what: &str, accessor: &::gltf::Accessor<'_>| {
+        Err(format!(
+            "{what} (accessor {}) has no elements, or a stride shorter than one",
+            accessor.index()
+        ))
+    };
+    if let Some(indices) = primitive.indices() {
+        if !usable(&indices) {
+            return unusable("the indices", &indices);
+        }
+        if !matches!(indices.data_type(), U8 | U16 | U32) {
+            return refuse("the indices", &indices);
+        }
     }
     for (semantic, accessor) in primitive.attributes() {
+        if !usable(&accessor) {
+            return unusable(&format!("the attribute {semantic:?}"), &accessor);
+        }
         let allowed = match semantic {
-            ::gltf::Semantic::TexCoords(_) => matches!(accessor.data_type(), U8 | U16 | F32),
+            ::gltf::Semantic::Positions | ::gltf::Semantic::Normals => {
+                accessor.data_type() == F32 && accessor.dimensions() == Vec3
+            }
+            ::gltf::Semantic::TexCoords(_) => {
+                matches!(accessor.data_type(), U8 | U16 | F32)
+                    && accessor.dimensions() == ::gltf::accessor::Dimensions::Vec2
+            }
             ::gltf::Semantic::Colors(_) => {
                 matches!(accessor.data_type(), U8 | U16 | F32)
                     && matches!(accessor.dimensions(), Vec3 | Vec4)
