@@ -68,17 +68,33 @@ pub fn load_gltf(path: &Path) -> Result<MeshData, MeshError> {
 /// is not finite or the node hierarchy has a cycle; [`MeshError::Empty`] when the scene
 /// holds no triangles.
 pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
+    parse_gltf_from(bytes, path, Some(path.parent().unwrap_or(Path::new("."))))
+}
+
+/// Parses a self-contained glTF file held in memory: its buffers and images must be
+/// embedded (`data:` URIs, or the GLB's binary chunk), and no file is ever read, so it is
+/// safe on input from strangers; `path` only names the file in errors.
+///
+/// # Errors
+///
+/// Those of [`parse_gltf`]; a buffer or image given by a file URI is
+/// [`MeshError::Malformed`].
+pub fn parse_gltf_embedded(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
+    parse_gltf_from(bytes, path, None)
+}
+
+/// [`parse_gltf`] with the folder that relative URIs are read from, or `None` to read none.
+fn parse_gltf_from(bytes: &[u8], path: &Path, base: Option<&Path>) -> Result<MeshData, MeshError> {
     let malformed = |message: String| MeshError::Malformed {
         path: path.to_path_buf(),
         place: MeshPlace::File,
         message,
     };
-    let ::gltf::Gltf { document, blob } = ::gltf::Gltf::from_slice(bytes)
-        .map_err(|e| malformed(format!("not a valid glTF file: {e}")))?;
-    let base = path.parent().unwrap_or(Path::new("."));
-    let buffers = ::gltf::import_buffers(&document, Some(base), blob)
+    let ::gltf::Gltf { document, blob } =
+        read_document(bytes).map_err(|e| malformed(format!("not a valid glTF file: {e}")))?;
+    let buffers = ::gltf::import_buffers(&document, base, blob)
         .map_err(|e| malformed(format!("cannot load a buffer: {e}")))?;
-    let images = ::gltf::import_images(&document, Some(base), &buffers)
+    let images = ::gltf::import_images(&document, base, &buffers)
         .map_err(|e| malformed(format!("cannot load an image: {e}")))?;
 
     let mut mesh = MeshData::default();
@@ -125,6 +141,143 @@ pub fn parse_gltf(bytes: &[u8], path: &Path) -> Result<MeshData, MeshError> {
         mesh.material_indices.clear();
     }
     Ok(mesh)
+}
+
+/// Parses and validates the JSON (or GLB) of a glTF file, refusing first the files on which
+/// the `gltf` crate (1.4) would panic instead of reporting an error: its validator indexes the
+/// accessors with a primitive's `POSITION` before checking that index, and its importer
+/// unwraps the percent-decoding of a relative URI, which fails when the bytes are not UTF-8;
+/// and its GLB reader subtracts the 12-byte header from the file length the header states,
+/// which overflows (a panic where overflow is checked) when that length is less than 12.
+pub(crate) fn read_document(bytes: &[u8]) -> Result<::gltf::Gltf, String> {
+    if let Some(&[_, _, _, _, l0, l1, l2, l3]) =
+        bytes.strip_prefix(b"glTF").and_then(|h| h.get(..8))
+    {
+        let length = u32::from_le_bytes([l0, l1, l2, l3]);
+        if length < 12 {
+            return Err(format!(
+                "the GLB header gives a length of {length} bytes, less than the 12 of the header itself"
+            ));
+        }
+    }
+    let gltf = ::gltf::Gltf::from_slice_without_validation(bytes).map_err(|e| e.to_string())?;
+    let json = gltf.document.as_json();
+    for (m, mesh) in json.meshes.iter().enumerate() {
+        for (p, primitive) in mesh.primitives.iter().enumerate() {
+            let position = primitive
+                .attributes
+                .get(&::gltf::json::validation::Checked::Valid(
+                    ::gltf::json::mesh::Semantic::Positions,
+                ));
+            if let Some(index) = position
+                && index.value() >= json.accessors.len()
+            {
+                return Err(format!(
+                    "meshes[{m}].primitives[{p}].attributes.POSITION: accessor {} does not exist",
+                    index.value()
+                ));
+            }
+        }
+    }
+    let buffer_uris = json.buffers.iter().filter_map(|b| b.uri.as_deref());
+    let image_uris = json.images.iter().filter_map(|i| i.uri.as_deref());
+    for uri in buffer_uris.chain(image_uris) {
+        if !uri.contains(':') && String::from_utf8(percent_decoded(uri)).is_err() {
+            return Err(format!(
+                "the URI \"{uri}\" does not percent-decode to UTF-8 text"
+            ));
+        }
+    }
+    let ::gltf::Gltf { document, blob } = gltf;
+    let document = ::gltf::Document::from_json(document.into_json()).map_err(|e| e.to_string())?;
+    Ok(::gltf::Gltf { document, blob })
+}
+
+/// The bytes of a URI with each `%` and two hex digits replaced by the byte they spell (other
+/// `%` signs stay), as the `gltf` crate decodes a relative URI.
+fn percent_decoded(uri: &str) -> Vec<u8> {
+    let hex = |b: u8| char::from(b).to_digit(16).map(|d| d as u8);
+    let bytes = uri.as_bytes();
+    let mut decoded = Vec::with_capacity(bytes.len());
+    let mut i = 0;
+    while i < bytes.len() {
+        let escaped = (bytes[i] == b'%')
+            .then(|| Some((hex(*bytes.get(i + 1)?)?, hex(*bytes.get(i + 2)?)?)))
+            .flatten();
+        match escaped {
+            Some((high, low)) => {
+                decoded.push(high << 4 | low);
+                i += 3;
+            }
+            None => {
+                decoded.push(bytes[i]);
+                i += 1;
+            }
+        }
+    }
+    decoded
+}
+
+/// The `gltf` crate's validator does not check the component types of the indices, texture
+/// coordinates and colours, and its readers hit `unreachable!` on one they do not take (a
+/// `TEXCOORD_0` of `UNSIGNED_INT`, say): such a primitive is refused here first.
+fn check_component_types(primitive: &::gltf::Primitive<'_>) -> Result<(), String> {
+    use ::gltf::accessor::DataType::{F32, U8, U16, U32};
+    use ::gltf::accessor::Dimensions::{Vec3, Vec4};
+    let refuse = |what: &str, accessor: &::gltf::Accessor<'_>| {
+        Err(format!(
+            "{what} (accessor {}) has components of type {:?} in {:?}, which glTF does not allow there",
+            accessor.index(),
+            accessor.data_type(),
+            accessor.dimensions()
+        ))
+    };
+    // Its accessor iterator also computes `offset + stride · (count − 1)`, which overflows for
+    // an empty accessor, and asserts (in debug builds) a stride no shorter than an element.
+    let usable = |accessor: &::gltf::Accessor<'_>| {
+        accessor.count() > 0
+            && accessor
+                .view()
+                .and_then(|view| view.stride())
+                .is_none_or(|stride| stride >= accessor.size())
+    };
+    let unusable = |what: &str, accessor: &::gltf::Accessor<'_>| {
+        Err(format!(
+            "{what} (accessor {}) has no elements, or a stride shorter than one",
+            accessor.index()
+        ))
+    };
+    if let Some(indices) = primitive.indices() {
+        if !usable(&indices) {
+            return unusable("the indices", &indices);
+        }
+        if !matches!(indices.data_type(), U8 | U16 | U32) {
+            return refuse("the indices", &indices);
+        }
+    }
+    for (semantic, accessor) in primitive.attributes() {
+        if !usable(&accessor) {
+            return unusable(&format!("the attribute {semantic:?}"), &accessor);
+        }
+        let allowed = match semantic {
+            ::gltf::Semantic::Positions | ::gltf::Semantic::Normals => {
+                accessor.data_type() == F32 && accessor.dimensions() == Vec3
+            }
+            ::gltf::Semantic::TexCoords(_) => {
+                matches!(accessor.data_type(), U8 | U16 | F32)
+                    && accessor.dimensions() == ::gltf::accessor::Dimensions::Vec2
+            }
+            ::gltf::Semantic::Colors(_) => {
+                matches!(accessor.data_type(), U8 | U16 | F32)
+                    && matches!(accessor.dimensions(), Vec3 | Vec4)
+            }
+            _ => true,
+        };
+        if !allowed {
+            return refuse(&format!("the attribute {semantic:?}"), &accessor);
+        }
+    }
+    Ok(())
 }
 
 /// The nodes to start from: the default scene's, else every scene's, else every node that
@@ -310,6 +463,7 @@ impl Walker<'_> {
             self.skipped_primitives += 1;
             return Ok(());
         }
+        check_component_types(primitive)?;
         let buffers = self.buffers;
         let reader = primitive.reader(|buffer| buffers.get(buffer.index()).map(|data| &data[..]));
         let mesh = &mut *self.mesh;
@@ -994,5 +1148,19 @@ mod tests {
     fn a_missing_file_is_a_read_error() {
         let error = load_gltf(Path::new("no/such/scene.glb")).unwrap_err();
         assert!(matches!(error, MeshError::Read { .. }), "{error}");
+    }
+
+    #[test]
+    fn the_embedded_reader_refuses_a_buffer_in_a_file() {
+        // `data.bin` exists next to the named file, so only the policy can stop the read.
+        let folder = tempfile::tempdir().unwrap();
+        std::fs::write(folder.path().join("data.bin"), [0u8; 4]).unwrap();
+        let json = r#"{"asset":{"version":"2.0"},"buffers":[{"uri":"data.bin","byteLength":4}]}"#;
+        let error =
+            parse_gltf_embedded(json.as_bytes(), &folder.path().join("t.gltf")).unwrap_err();
+        assert!(
+            error.to_string().contains("cannot load a buffer"),
+            "{error}"
+        );
     }
 }
