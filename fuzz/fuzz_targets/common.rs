@@ -3,6 +3,7 @@
 use std::path::Path;
 
 use phong::io::MeshError;
+use phong::io::budget::MeshEstimate;
 use phong::io::file_access::FileAccess;
 use phong::material::Material;
 use phong::mesh::{MeshData, MeshMaterial};
@@ -60,11 +61,29 @@ pub fn tiny_mesh(path: &Path, _access: &FileAccess) -> Result<MeshData, MeshErro
     Ok(mesh)
 }
 
+/// The budget estimate of [`tiny_mesh`]: 4 vertices, 2 triangles, normals and texture
+/// coordinates, no file.
+pub fn tiny_estimate(
+    _path: &Path,
+    _access: &FileAccess,
+    _max_file_bytes: u64,
+) -> Result<(MeshEstimate, bool), MeshError> {
+    let estimate = MeshEstimate {
+        file_bytes: 0,
+        triangles: 2,
+        vertices: 4,
+        attributes: 2,
+        textures: Vec::new(),
+    };
+    Ok((estimate, false))
+}
+
 /// Scene options that serve [`tiny_mesh`] for every mesh file and read nothing from disk.
 pub fn options(limits: Limits) -> SceneOptions<'static> {
     SceneOptions {
         base_dir: "/nonexistent-fuzz".into(),
         load_mesh: &tiny_mesh,
+        estimate_mesh: &tiny_estimate,
         access: FileAccess::Anywhere,
         limits,
     }
