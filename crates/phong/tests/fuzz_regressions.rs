@@ -89,3 +89,21 @@ fn a_gltf_indices_accessor_with_no_elements_is_an_error() {
         "{message}"
     );
 }
+
+#[test]
+fn a_ply_header_that_promises_billions_of_elements_is_an_error_not_an_abort() {
+    // 4e9 vertices and 4e9 faces over 12 bytes of data: reserving room for what the header
+    // promises would ask for some 100 GB and abort the process; the parser reserves only
+    // what the data can hold (every record takes a byte at least), then finds it short.
+    for format in ["binary_little_endian", "binary_big_endian", "ascii"] {
+        let mut bytes = format!(
+            "ply\nformat {format} 1.0\nelement vertex 4000000000\nproperty float x\n\
+             property float y\nproperty float z\nelement face 4000000000\n\
+             property list uchar int vertex_indices\nend_header\n"
+        )
+        .into_bytes();
+        bytes.extend_from_slice(&[0; 12]);
+        let result = phong::io::parse_ply(&bytes, std::path::Path::new("promises.ply"));
+        assert!(result.is_err(), "{format}: a short file must be an error");
+    }
+}

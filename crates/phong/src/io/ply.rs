@@ -454,6 +454,9 @@ trait Body {
     }
     /// Binary data only: continues at `offset` (after a fast path has read up to there).
     fn seek(&mut self, _offset: usize) {}
+    /// How many bytes of data are left. Every record takes at least one, so a header's
+    /// count is reserved for only up to this many: a header may promise billions.
+    fn bytes_left(&self) -> usize;
 }
 
 /// ASCII data: one record per non-blank line, values separated by white space.
@@ -489,6 +492,10 @@ impl<'a> AsciiBody<'a> {
 }
 
 impl Body for AsciiBody<'_> {
+    fn bytes_left(&self) -> usize {
+        self.rest.len()
+    }
+
     fn begin_record(&mut self) -> bool {
         // Blank lines are passed over; a record is the next line with any value on it.
         while !self.rest.is_empty() {
@@ -619,6 +626,10 @@ macro_rules! decode {
 }
 
 impl<const BIG: bool> Body for BinaryBody<'_, BIG> {
+    fn bytes_left(&self) -> usize {
+        self.bytes.len().saturating_sub(self.offset)
+    }
+
     fn begin_record(&mut self) -> bool {
         self.record_offset = self.offset;
         self.value_offset = self.offset;
@@ -992,15 +1003,16 @@ fn read_vertices<B: Body>(
     mesh: &mut MeshData,
 ) -> Result<(), MeshError> {
     let layout = VertexLayout::new(element, path)?;
-    mesh.positions.reserve_exact(element.count);
+    let count = element.count.min(body.bytes_left());
+    mesh.positions.reserve_exact(count);
     if layout.has_normals {
-        mesh.normals.reserve_exact(element.count);
+        mesh.normals.reserve_exact(count);
     }
     if layout.has_texcoords {
-        mesh.texcoords.reserve_exact(element.count);
+        mesh.texcoords.reserve_exact(count);
     }
     if layout.color_types.is_some() {
-        mesh.colors.reserve_exact(element.count);
+        mesh.colors.reserve_exact(count);
     }
 
     // Binary vertices of scalar properties only have a fixed size: read them straight from
@@ -1163,7 +1175,8 @@ fn read_faces<B: Body>(
     mesh: &mut MeshData,
 ) -> Result<usize, MeshError> {
     // Most meshes are all triangles: one triangle per face is the right first guess.
-    mesh.position_indices.reserve(element.count);
+    mesh.position_indices
+        .reserve(element.count.min(body.bytes_left()));
     let mut short_faces = 0;
     let mut corners: Vec<u32> = Vec::with_capacity(8);
 
