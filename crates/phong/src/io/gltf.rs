@@ -359,6 +359,15 @@ fn texture_from_image(image: &::gltf::image::Data) -> Result<Texture, String> {
         Format::R32G32B32FLOAT => (3, 4),
         Format::R32G32B32A32FLOAT => (4, 4),
     };
+    // Images in data URIs are decoded by the gltf crate before the scene's budget sees them;
+    // the size limit is applied here, before the 12-byte-a-texel linear copy is made.
+    let largest = crate::texture::MAX_TEXTURE_SIZE;
+    if image.width > largest || image.height > largest {
+        return Err(format!(
+            "the image is {}×{} texels; at most {largest}×{largest} are allowed",
+            image.width, image.height
+        ));
+    }
     let texel_count = image.width as usize * image.height as usize;
     let stride = channels * channel_bytes;
     if texel_count == 0 || image.pixels.len() != texel_count * stride {
@@ -611,6 +620,23 @@ impl Walker<'_> {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[test]
+    fn an_image_wider_than_the_texture_limit_is_refused_before_it_is_converted() {
+        // A grey image one texel wider than 16384: 16385 bytes of pixels, a 16385 × 1 texture
+        // would be 196 KB, but the limit is on each side, as for MTL textures.
+        let image = ::gltf::image::Data {
+            pixels: vec![128; 16_385],
+            format: ::gltf::image::Format::R8,
+            width: 16_385,
+            height: 1,
+        };
+        let error = texture_from_image(&image).unwrap_err();
+        assert_eq!(
+            error,
+            "the image is 16385×1 texels; at most 16384×16384 are allowed"
+        );
+    }
 
     /// Standard base64 with padding (RFC 4648), for data URIs.
     fn base64(bytes: &[u8]) -> String {
