@@ -175,7 +175,7 @@ pub struct Tile {
 
 impl Tile {
     /// Calls `visit(x, y)` for each pixel, row by row. (Two plain loops: a `flat_map`
-    /// iterator cost 4 % of a render in index arithmetic.)
+    /// iterator cost 3 % of a render in index arithmetic.)
     #[inline(always)]
     fn for_each_pixel(&self, mut visit: impl FnMut(u32, u32)) {
         for y in self.y0..self.y0 + self.height {
