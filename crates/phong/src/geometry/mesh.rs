@@ -146,9 +146,7 @@ impl Mesh {
         material_of: impl Fn(Option<u32>) -> u32,
         use_vertex_colors: bool,
     ) -> Result<(Self, usize), MeshBuildError> {
-        let kept: Vec<bool> = (0..data.triangle_count())
-            .map(|t| !is_degenerate(&data, t))
-            .collect();
+        let kept = kept_triangles(&data);
         let degenerate = kept.iter().filter(|&&k| !k).count();
         if degenerate == kept.len() {
             return Err(MeshBuildError::Empty { degenerate });
@@ -178,9 +176,7 @@ impl Mesh {
             mut material_indices,
             ..
         } = data;
-        for p in &mut positions {
-            *p = prepared.point(to_vec3(p)).as_vec3().to_array();
-        }
+        transform_positions(&mut positions, |p| prepared.point(p));
         for m in &mut material_indices {
             *m = material_of((*m != NO_INDEX).then_some(*m));
         }
@@ -499,6 +495,42 @@ fn validate(data: &MeshData) -> Result<(), MeshBuildError> {
 }
 
 /// A triangle with a repeated corner or zero area.
+/// For each triangle, whether it is kept: not [degenerate](is_degenerate). In parallel with
+/// the `parallel` feature (on the dragon this pass took 8 % of the scene's load).
+fn kept_triangles(data: &MeshData) -> Vec<bool> {
+    let kept = |t: usize| !is_degenerate(data, t);
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        (0..data.triangle_count())
+            .into_par_iter()
+            .map(kept)
+            .collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        (0..data.triangle_count()).map(kept).collect()
+    }
+}
+
+/// Moves every vertex to the world, `p ← transform(p)`, in parallel with the `parallel`
+/// feature.
+fn transform_positions(positions: &mut [[f32; 3]], transform: impl Fn(Vec3) -> Vec3 + Sync) {
+    let move_one = |p: &mut [f32; 3]| *p = transform(to_vec3(p)).as_vec3().to_array();
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        positions
+            .par_iter_mut()
+            .with_min_len(4096)
+            .for_each(move_one);
+    }
+    #[cfg(not(feature = "parallel"))]
+    {
+        positions.iter_mut().for_each(move_one);
+    }
+}
+
 fn is_degenerate(data: &MeshData, t: usize) -> bool {
     let [i0, i1, i2] = data.position_indices[t];
     if i0 == i1 || i1 == i2 || i0 == i2 {

@@ -395,15 +395,50 @@ pub(crate) fn count_obj(
             kept = filled;
             continue;
         };
-        for line in buffer[..last_newline].split(|&b| b == b'\n') {
-            counts.add_line(line);
-        }
+        counts.add_lines(&buffer[..last_newline]);
         buffer.copy_within(last_newline + 1..filled, 0);
         kept = filled - last_newline - 1;
     }
 }
 
 impl ObjCounts {
+    /// Counts the lines of `text` (which ends without its last `\n`). With the `parallel`
+    /// feature a long text is cut in two at a line break and the halves are counted at once.
+    fn add_lines(&mut self, text: &[u8]) {
+        #[cfg(feature = "parallel")]
+        if text.len() >= 32 << 10 {
+            let middle = text.len() / 2;
+            if let Some(cut) = memchr::memchr(b'\n', &text[middle..]).map(|at| middle + at) {
+                let count = |half: &[u8]| {
+                    let mut counts = ObjCounts::default();
+                    counts.add_lines(half);
+                    counts
+                };
+                let (first, second) =
+                    rayon::join(|| count(&text[..cut]), || count(&text[cut + 1..]));
+                self.add(first);
+                self.add(second);
+                return;
+            }
+        }
+        let mut start = 0;
+        for end in memchr::memchr_iter(b'\n', text) {
+            self.add_line(&text[start..end]);
+            start = end + 1;
+        }
+        self.add_line(&text[start..]);
+    }
+
+    /// Adds the counts of the lines that follow the ones counted so far.
+    #[cfg(feature = "parallel")]
+    fn add(&mut self, later: ObjCounts) {
+        self.triangles += later.triangles;
+        self.positions += later.positions;
+        self.normals += later.normals;
+        self.texcoords += later.texcoords;
+        self.libraries.extend(later.libraries);
+    }
+
     /// Counts one line (without its `\n`).
     fn add_line(&mut self, line: &[u8]) {
         let line = match line.iter().position(|&b| b != b' ' && b != b'\t') {
