@@ -619,10 +619,14 @@ fn is_blocked_among(
     candidates: &Candidates,
     except: Option<u32>,
 ) -> bool {
-    if let Candidates::Only(objects) = candidates
-        && objects.iter().all(|&object| Some(object) == except)
-    {
-        return false;
+    // The list is ascending without repeats, so only an empty list or `[except]` leaves
+    // nothing to test.
+    if let Candidates::Only(objects) = candidates {
+        match objects.as_slice() {
+            [] => return false,
+            [only] if Some(*only) == except => return false,
+            _ => {}
+        }
     }
     let shadow_ray = spawn_ray(scene, surface, incidence.to_light);
     let t_max = match light_position {

@@ -419,6 +419,18 @@ impl ChunkParser<'_> {
     }
 
     fn statement(&mut self, text: &[u8], line: u32) -> Result<(), MeshError> {
+        // Nearly every line of a large mesh is a plain `v x y z` or `f i j k`: those are
+        // read straight from the bytes, and anything else (or anything unusual about them,
+        // which the general path words the message for) goes the general way.
+        match text {
+            [b'v', blank, rest @ ..] if is_blank(*blank) && self.plain_position(rest) => {
+                return Ok(());
+            }
+            [b'f', blank, rest @ ..] if is_blank(*blank) && self.plain_face(rest) => {
+                return Ok(());
+            }
+            _ => {}
+        }
         let mut tokens = Tokens::new(text);
         let Some((column, first)) = tokens.next() else {
             return Ok(()); // blank line or comment
@@ -535,6 +547,85 @@ impl ChunkParser<'_> {
             }
         }
         Ok(())
+    }
+
+    /// `x y z` after a `v`: three finite numbers and nothing else. Stores the vertex and
+    /// returns true; returns false, storing nothing, for anything else.
+    fn plain_position(&mut self, text: &[u8]) -> bool {
+        let mut rest = text;
+        let mut position = [0.0; 3];
+        for coordinate in &mut position {
+            let Some((value, after)) = plain_number(rest) else {
+                return false;
+            };
+            *coordinate = value;
+            rest = after;
+        }
+        if !rest.iter().all(|&byte| is_blank(byte)) || self.defined.positions == NO_INDEX - 1 {
+            return false;
+        }
+        self.chunk.positions.push(position);
+        self.defined.positions += 1;
+        true
+    }
+
+    /// The corners after an `f` when each is a plain vertex index (`v`, `v/vt`, `v//vn` or
+    /// `v/vt/vn` with unsigned indices in range) and there are at least three. Stores the
+    /// face's triangles and returns true; returns false, storing nothing, for anything else.
+    fn plain_face(&mut self, text: &[u8]) -> bool {
+        let mut corners = std::mem::take(&mut self.corners);
+        corners.clear();
+        let mut rest = text;
+        loop {
+            rest = skip_blanks(rest);
+            if rest.is_empty() {
+                break;
+            }
+            match self.plain_corner(rest) {
+                Some((corner, after)) => {
+                    corners.push(corner);
+                    rest = after;
+                }
+                None => {
+                    self.corners = corners;
+                    return false;
+                }
+            }
+        }
+        let plain = corners.len() >= 3;
+        if plain {
+            for k in 1..corners.len() - 1 {
+                self.triangle([corners[0], corners[k], corners[k + 1]]);
+            }
+        }
+        self.corners = corners;
+        plain
+    }
+
+    /// One plain corner at the start of `text` and the text after it, which must start
+    /// with a blank or be empty.
+    fn plain_corner<'t>(&self, text: &'t [u8]) -> Option<(Corner, &'t [u8])> {
+        let defined = self.defined;
+        let (position, mut rest) = plain_index(text, defined.positions)?;
+        let mut corner = Corner {
+            position,
+            texcoord: NO_INDEX,
+            normal: NO_INDEX,
+        };
+        if let [b'/', after @ ..] = rest {
+            rest = after;
+            if !matches!(rest.first(), Some(b'/')) {
+                (corner.texcoord, rest) = plain_index(rest, defined.texcoords)?;
+            }
+            if let [b'/', after @ ..] = rest {
+                (corner.normal, rest) = plain_index(after, defined.normals)?;
+            }
+        }
+        match rest.first() {
+            None => Some((corner, rest)),
+            Some(&byte) if is_blank(byte) => Some((corner, rest)),
+            _ => None,
+        }
     }
 
     /// Records a warning, unless one of the same kind came before in this chunk.
@@ -701,6 +792,41 @@ fn attach(indices: &mut Vec<[u32; 3]>, triangles_before: usize, triangle: [u32; 
     }
     indices.resize(triangles_before, [NO_INDEX; 3]);
     indices.push(triangle);
+}
+
+/// `text` without its leading blanks.
+fn skip_blanks(text: &[u8]) -> &[u8] {
+    let start = text
+        .iter()
+        .position(|&byte| !is_blank(byte))
+        .unwrap_or(text.len());
+    &text[start..]
+}
+
+/// A finite number after optional blanks, ending at a blank or at the end of `text`, and
+/// the text after it. The same numbers as [`ChunkParser::number`] accepts: the parse stops
+/// where the token would end, since a blank continues no number.
+fn plain_number(text: &[u8]) -> Option<(f32, &[u8])> {
+    let text = skip_blanks(text);
+    let (value, length) = fast_float2::parse_partial::<f32, _>(text).ok()?;
+    let rest = &text[length..];
+    let ends = rest.first().is_none_or(|&byte| is_blank(byte));
+    (length > 0 && ends && value.is_finite()).then_some((value, rest))
+}
+
+/// An unsigned 1-based index of one of the `defined` elements at the start of `text`, as a
+/// 0-based index, and the text after its digits.
+fn plain_index(text: &[u8], defined: u32) -> Option<(u32, &[u8])> {
+    let digits = text.iter().take_while(|byte| byte.is_ascii_digit()).count();
+    if digits == 0 || digits > 9 {
+        return None;
+    }
+    let value = text[..digits]
+        .iter()
+        .fold(0u32, |value, &digit| 10 * value + u32::from(digit - b'0'));
+    (1..=defined)
+        .contains(&value)
+        .then(|| (value - 1, &text[digits..]))
 }
 
 /// A decimal integer with an optional sign; huge values saturate (and are then out of range).
@@ -947,6 +1073,100 @@ mod tests {
     }
 
     const SQUARE: &str = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\n";
+
+    /// A parser that has seen 4 vertices, 2 texture coordinates and 3 normals.
+    fn parser_after_some_elements() -> ChunkParser<'static> {
+        ChunkParser {
+            path: Path::new("mesh.obj"),
+            defined: Counts {
+                positions: 4,
+                texcoords: 2,
+                normals: 3,
+                lines: 0,
+            },
+            chunk: Chunk::default(),
+            name_ids: HashMap::new(),
+            corners: Vec::new(),
+        }
+    }
+
+    #[test]
+    fn the_plain_number_path_accepts_what_the_general_path_accepts_and_no_more() {
+        let parser = parser_after_some_elements();
+        for token in [
+            "1", "-2.5", "+3", ".5", "5.", "1e3", "1E-3", "1.5e", "inf", "-inf", "nan", "1e39",
+            "0x10", "1,5", "--1", "1.2.3", "e5", "1/2",
+        ] {
+            let general = parser.number(token.as_bytes(), 1, 1).ok();
+            for after in ["", " 7", "\t7", "#x", "/2"] {
+                let text = format!("{token}{after}");
+                let plain = plain_number(text.as_bytes()).map(|(value, _)| value);
+                if after.starts_with(['#', '/']) {
+                    assert_eq!(plain, None, "{text:?}");
+                } else {
+                    assert_eq!(plain, general, "{text:?}");
+                }
+            }
+        }
+    }
+
+    #[test]
+    fn the_plain_corner_path_agrees_with_the_general_path_wherever_it_answers() {
+        let parser = parser_after_some_elements();
+        let fields = |corner: Corner| (corner.position, corner.texcoord, corner.normal);
+        for token in [
+            "1",
+            "4",
+            "5",
+            "0",
+            "-1",
+            "+1",
+            "007",
+            "1/2",
+            "1/3",
+            "1//3",
+            "1//4",
+            "1/2/3",
+            "1//",
+            "1/",
+            "1/2/",
+            "1/2/3/4",
+            "a",
+            "1a",
+            "4294967296",
+            "2/1/1",
+        ] {
+            let general = parser.corner(token.as_bytes(), 1, 1).ok().map(fields);
+            let plain = parser
+                .plain_corner(token.as_bytes())
+                .map(|(corner, _)| fields(corner));
+            if plain.is_some() {
+                assert_eq!(plain, general, "{token:?}");
+            }
+            // Where the general path fails, the plain one must fail too, leaving the message
+            // to the general path.
+            if general.is_none() {
+                assert_eq!(plain, None, "{token:?}");
+            }
+        }
+        // The common corners do take the plain path.
+        for token in ["1", "4", "1/2", "1//3", "1/2/3"] {
+            assert!(parser.plain_corner(token.as_bytes()).is_some(), "{token:?}");
+        }
+    }
+
+    #[test]
+    fn plain_and_unusual_lines_give_the_same_mesh() {
+        // The same square, once in the plain form and once with the forms that take the
+        // general path: leading blanks, a `w`, comments, tabs, negative indices.
+        let plain = "v 0 0 0\nv 1 0 0\nv 1 1 0\nv 0 1 0\nf 1 2 3\nf 1 3 4\n";
+        let unusual = "  v 0 0 0\nv 1 0 0 1\nv\t1 1 0 # corner\nv 0 1 0\n\
+                       f -4 -3 -2 # first\n f 1 3 +4\n";
+        let (plain, unusual) = (parse(plain).unwrap(), parse(unusual).unwrap());
+        assert_eq!(plain.positions, unusual.positions);
+        assert_eq!(plain.position_indices, unusual.position_indices);
+        assert_eq!(plain.position_indices, [[0, 1, 2], [0, 2, 3]]);
+    }
 
     #[test]
     fn a_triangle_keeps_its_positions_and_winding() {
