@@ -112,8 +112,11 @@ impl Framebuffer {
         y as usize * self.width as usize + x as usize
     }
 
-    /// Writes the 8-bit image as an RGB PNG. Fast compression: on a 1080p render, deflate at
-    /// the default level costs more than the render itself.
+    /// Writes the 8-bit image as an RGB PNG. The fastest compression (fdeflate, each row
+    /// filtered against the one above): on a 1080p render, deflate at the default level costs
+    /// more than the render itself, and `Compression::Fast`'s adaptive filter choice took
+    /// twice the instructions of this for files a third smaller (92M against 44M on
+    /// "spheres", 436 against 697 KB).
     ///
     /// # Errors
     /// When the encoder or the writer fails.
@@ -121,7 +124,7 @@ impl Framebuffer {
         let mut encoder = png::Encoder::new(out, self.width, self.height);
         encoder.set_color(png::ColorType::Rgb);
         encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_compression(png::Compression::Fast);
+        encoder.set_compression(png::Compression::Fastest);
         let mut writer = encoder.write_header()?;
         writer.write_image_data(&self.encoded)?;
         writer.finish()?;
