@@ -275,10 +275,13 @@ fn count_chunk(text: &[u8]) -> Counts {
     let mut counts = Counts::default();
     let mut lines = Lines::new(text, 0);
     for line in lines.by_ref() {
-        match Tokens::new(&line.text)
-            .next()
-            .map(|(_, token)| keyword(token))
-        {
+        let statement = match line.text.as_ref() {
+            // The common lines, told by their first bytes.
+            [b'v', blank, ..] if is_blank(*blank) => Some(Keyword::Position),
+            [b'f', blank, ..] if is_blank(*blank) => Some(Keyword::Face),
+            text => Tokens::new(text).next().map(|(_, token)| keyword(token)),
+        };
+        match statement {
             Some(Keyword::Position) => counts.positions += 1,
             Some(Keyword::Texcoord) => counts.texcoords += 1,
             Some(Keyword::Normal) => counts.normals += 1,
