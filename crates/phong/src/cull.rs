@@ -5,14 +5,16 @@
 //! the points that tile sees towards one light all lie in a capsule around the segment from
 //! those points to the light. An object whose bounding sphere misses that volume cannot be
 //! met by any of those rays, so the tile need not test it, and in a scene of a few spheres
-//! most tiles are left with one object to test, or none.
+//! most tiles are left with one object to test, or none. A mesh is bounded by spheres
+//! around 64 patches of its surface rather than by one sphere around its box, so that the
+//! shadow rays of the ground beside a model skip it.
 //!
 //! The tests are conservative, with a margin far above rounding: they may keep an object
 //! that no ray meets, but never drop one that a ray meets. So the image is the same, bit for
 //! bit, as without culling.
 
 use crate::camera::Camera;
-use crate::geometry::Plane;
+use crate::geometry::{Mesh, Plane};
 use crate::math::{Aabb, Vec3};
 
 /// A sphere around an object: what the culling tests use.
@@ -30,6 +32,39 @@ impl BoundingSphere {
         Self {
             center: midpoint(aabb),
             radius: 0.5 * aabb.diagonal_length(),
+        }
+    }
+
+    /// The sphere about the middle of the points' box, through the farthest of them.
+    fn around_points(points: impl Iterator<Item = Vec3> + Clone) -> Self {
+        let aabb = points.clone().fold(Aabb::EMPTY, Aabb::including);
+        let center = midpoint(&aabb);
+        let radius = points.fold(0.0, |radius: f64, p| radius.max((p - center).length()));
+        Self { center, radius }
+    }
+
+    /// Spheres around runs of a mesh's triangles, at most `parts` of them: together they
+    /// hold every triangle, and hug the surface far closer than one sphere around its box.
+    /// The mesh keeps its triangles in BVH order, so each run is a compact patch.
+    pub fn around_parts_of(mesh: &Mesh, parts: usize) -> Vec<Self> {
+        let triangles = mesh.triangle_count();
+        let run = triangles.div_ceil(parts.max(1)).max(1);
+        let sphere_of_run = |first: usize| {
+            let last = (first + run).min(triangles);
+            Self::around_points((first..last).flat_map(|t| mesh.corners(t)))
+        };
+        #[cfg(feature = "parallel")]
+        {
+            use rayon::prelude::*;
+            (0..triangles)
+                .into_par_iter()
+                .step_by(run)
+                .map(sphere_of_run)
+                .collect()
+        }
+        #[cfg(not(feature = "parallel"))]
+        {
+            (0..triangles).step_by(run).map(sphere_of_run).collect()
         }
     }
 }

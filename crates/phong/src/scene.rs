@@ -186,8 +186,15 @@ const MAX_CULLED_OBJECTS: usize = 64;
 #[derive(Clone, Debug, PartialEq)]
 enum CullBound {
     Sphere(BoundingSphere),
+    /// A mesh: spheres around patches of its surface (see [`BoundingSphere::around_parts_of`]).
+    Spheres(Vec<BoundingSphere>),
     Plane(Plane),
 }
+
+/// How many spheres culling keeps around patches of a mesh: enough to follow a model's
+/// shape (a tile's shadow capsule that passes beside the bunny misses them all, where it
+/// meets the one sphere around its box), few enough to test per tile.
+const MESH_CULL_PARTS: usize = 64;
 
 /// The objects a bundle of rays may meet, as culling found them.
 #[derive(Clone, Debug, PartialEq)]
@@ -367,7 +374,9 @@ fn culling_bounds(objects: &[Object]) -> Vec<(u32, CullBound)> {
                     radius: sphere.radius,
                 }),
                 Shape::Plane(plane) => CullBound::Plane(plane.clone()),
-                Shape::Mesh(mesh) => CullBound::Sphere(BoundingSphere::around(&mesh.bounds())),
+                Shape::Mesh(mesh) => {
+                    CullBound::Spheres(BoundingSphere::around_parts_of(mesh, MESH_CULL_PARTS))
+                }
             };
             (index as u32, bound)
         })
@@ -532,6 +541,7 @@ impl Scene {
     pub fn candidates_in_frustum(&self, frustum: &Frustum) -> Candidates {
         self.candidates(|bound| match bound {
             CullBound::Sphere(sphere) => frustum.may_meet(sphere),
+            CullBound::Spheres(parts) => parts.iter().any(|part| frustum.may_meet(part)),
             CullBound::Plane(_) => true,
         })
     }
@@ -540,6 +550,7 @@ impl Scene {
     pub fn candidates_in_shadow_volume(&self, volume: &ShadowVolume) -> Candidates {
         self.candidates(|bound| match bound {
             CullBound::Sphere(sphere) => volume.may_meet(sphere),
+            CullBound::Spheres(parts) => parts.iter().any(|part| volume.may_meet(part)),
             CullBound::Plane(plane) => volume.may_meet_plane(plane),
         })
     }
