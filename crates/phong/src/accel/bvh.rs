@@ -261,22 +261,30 @@ impl Bvh {
     /// leaf ranges index `order`, so callers store their primitives in that order
     /// (`permuted[i] = original[order[i]]`).
     pub fn build(boxes: &[Aabb]) -> (Self, Vec<u32>) {
-        Self::build_f32(boxes.iter().map(Bounds32::outward))
+        Self::build_f32(boxes.len(), |i| Bounds32::outward(&boxes[i]))
     }
 
-    /// [`Bvh::build`] over boxes already in `f32`, taken one by one so that the caller need
-    /// not hold them all while the builder holds its own copy.
-    pub(crate) fn build_f32(boxes: impl ExactSizeIterator<Item = Bounds32>) -> (Self, Vec<u32>) {
-        let mut items = Vec::with_capacity(boxes.len());
-        let (mut bounds, mut centroids) = (Bounds32::EMPTY, Bounds32::EMPTY);
-        for (index, primitive) in boxes.enumerate() {
-            bounds = bounds.union(primitive);
-            centroids = centroids.including(primitive.doubled_centroid());
-            items.push(Item::new(index as u32, primitive));
-        }
+    /// [`Bvh::build`] over `count` boxes already in `f32`, `bounds_of(i)` the box of
+    /// primitive `i`, so that the caller need not hold them all while the builder holds its
+    /// own copy (made in parallel).
+    pub(crate) fn build_f32(
+        count: usize,
+        bounds_of: impl Fn(usize) -> Bounds32 + Sync,
+    ) -> (Self, Vec<u32>) {
+        let item = |index: usize| Item::new(index as u32, bounds_of(index));
+        #[cfg(feature = "parallel")]
+        let mut items: Vec<Item> = {
+            use rayon::prelude::*;
+            (0..count).into_par_iter().map(item).collect()
+        };
+        #[cfg(not(feature = "parallel"))]
+        let mut items: Vec<Item> = (0..count).map(item).collect();
         if items.is_empty() {
             return (Self::default(), Vec::new());
         }
+        let Bin {
+            bounds, centroids, ..
+        } = bin_one(&items);
         let builder = Builder {
             traversal_cost: TRAVERSAL_COST,
             placed: Placed::new(items.len()),
@@ -287,9 +295,15 @@ impl Bvh {
             centroids,
             depth: 0,
         };
-        let root = builder.part(&mut items, task);
+        let root = builder.part(&items, task);
         let mut piece = Piece::default();
         builder.node(&mut items, &root, &mut piece);
+        #[cfg(feature = "parallel")]
+        let order = {
+            use rayon::prelude::*;
+            items.par_iter().map(|item| item.index).collect()
+        };
+        #[cfg(not(feature = "parallel"))]
         let order = items.iter().map(|item| item.index).collect();
         drop(items);
         (
@@ -557,7 +571,8 @@ impl Placed {
                 root.append_to(&mut all, global);
                 all.swap(0, start);
                 all.remove(start);
-                all.shrink_to_fit();
+                // No `shrink_to_fit`: nodes are over-aligned, so it would allocate and copy
+                // the whole array; the reserved room never written is never resident.
                 return all;
             }
         }
@@ -582,12 +597,117 @@ struct Task {
 }
 
 /// A node of the binary tree of splits: its task, its number of primitives, and where they
-/// split (the first `middle` go left) with the two sides' bins, or `None` for a leaf.
+/// split, or `None` for a leaf. Its primitives are not yet partitioned by the split: that
+/// happens when it is opened.
 #[derive(Clone, Copy)]
 struct Part {
     task: Task,
     count: usize,
-    split: Option<(usize, Bin, Bin)>,
+    split: Option<Split>,
+}
+
+/// Where a part splits: the first `middle` primitives go left, and the two sides' bins.
+#[derive(Clone, Copy)]
+struct Split {
+    middle: usize,
+    left: Bin,
+    right: Bin,
+    divide: Divide,
+}
+
+/// How a split decides the side of each primitive.
+#[derive(Clone, Copy)]
+enum Divide {
+    /// The primitives in bins `0..=last` go left.
+    ByBin { binning: Binning, last: usize },
+    /// The first `middle` go left, in the order they are in (coincident centroids, or a
+    /// deep tree).
+    ByCount,
+}
+
+/// How a part is to be split, decided from its task alone (before its primitives are binned).
+#[derive(Clone, Copy)]
+enum Plan {
+    /// Small, or nothing separates its primitives: no split.
+    Leaf,
+    /// The binned SAH along the axis of `Binning`.
+    Sah(Binning),
+    /// Coincident centroids, or a deep tree: in half by count.
+    Median,
+}
+
+/// The bins of a part along `axis`: `len` of them over the (doubled) centroids' range
+/// `low ..= low + len / scale`.
+#[derive(Clone, Copy)]
+struct Binning {
+    axis: usize,
+    low: f32,
+    scale: f32,
+    len: usize,
+}
+
+impl Binning {
+    /// The bin of `item`: a multiplication instead of a division; the last bin takes the
+    /// centroids that rounding puts at or past its end.
+    #[inline(always)]
+    fn of(&self, item: &Item) -> usize {
+        let centroid = item.min[self.axis] + item.max[self.axis];
+        (((centroid - self.low) * self.scale) as usize).min(self.len - 1)
+    }
+
+    /// Adds every item to its bin.
+    fn fill(&self, bins: &mut [Bin], items: &[Item]) {
+        for item in items {
+            bins[self.of(item)].add(item.bounds());
+        }
+    }
+}
+
+/// The bins of a part (only the first `Binning::len` are used).
+type Bins = [Bin; BINS];
+
+impl Plan {
+    /// The plan for `count` primitives described by `task`.
+    fn of(task: &Task, count: usize) -> Self {
+        if count <= 1 {
+            return Self::Leaf;
+        }
+        let extent = task.centroids.max - task.centroids.min;
+        let axis = extent.max_position();
+        if task.depth < MAX_DEPTH && extent[axis] > 0.0 {
+            // Fewer bins for small nodes: most nodes are small, and the sweep's cost is per
+            // bin.
+            let len = if count <= 16 {
+                4
+            } else if count <= 256 {
+                8
+            } else {
+                BINS
+            };
+            let low = task.centroids.min[axis];
+            return Self::Sah(Binning {
+                axis,
+                low,
+                scale: len as f32 / (task.centroids.max[axis] - low),
+                len,
+            });
+        }
+        // All centroids coincide (or the tree is deep): a leaf if it is small enough,
+        // otherwise a split by count so that the tree stays balanced.
+        if count <= MAX_LEAF_SIZE * 4 {
+            Self::Leaf
+        } else {
+            Self::Median
+        }
+    }
+
+    /// The bins its primitives are to be sorted into, if any.
+    fn binning(&self) -> Option<Binning> {
+        match self {
+            Self::Sah(binning) => Some(*binning),
+            Self::Leaf | Self::Median => None,
+        }
+    }
 }
 
 #[derive(Clone, Copy)]
@@ -621,42 +741,127 @@ impl Bin {
 }
 
 impl Builder {
-    /// The binary node over `items` (reordered so that its split's left side comes first).
-    fn part(&self, items: &mut [Item], task: Task) -> Part {
-        Part {
-            task,
-            count: items.len(),
-            split: self.split(items, &task),
-        }
+    /// The binary node over `items`, binned here (the root, and the children of splits by
+    /// count, whose primitives no partition pass has binned).
+    fn part(&self, items: &[Item], task: Task) -> Part {
+        let plan = Plan::of(&task, items.len());
+        let bins = plan.binning().map(|binning| bin_all(&binning, items));
+        self.part_with(items, task, plan, bins.as_ref().map(|b| &b[..]))
+    }
+
+    /// The binary node over `items` with its plan and, for the SAH, its bins.
+    fn part_with(&self, items: &[Item], task: Task, plan: Plan, bins: Option<&[Bin]>) -> Part {
+        let count = items.len();
+        let split = match plan {
+            Plan::Leaf => None,
+            Plan::Median => {
+                let middle = count / 2;
+                let (left, right) = items.split_at(middle);
+                Some(Split {
+                    middle,
+                    left: bin_one(left),
+                    right: bin_one(right),
+                    divide: Divide::ByCount,
+                })
+            }
+            Plan::Sah(binning) => {
+                let bins = bins.expect("a SAH plan comes with its bins");
+                self.sah_split(&task, count, &binning, &bins[..binning.len])
+            }
+        };
+        Part { task, count, split }
     }
 
     /// The two children of the split `part` (over `items`), each itself split.
+    ///
+    /// One pass over the primitives both partitions them and sorts each into its child's
+    /// bins (the children's binnings depend only on their bounds, which the parent's bins
+    /// gave), so every level of the tree costs one pass, not two.
     fn open(&self, items: &mut [Item], part: &Part) -> (Part, Part) {
-        let (middle, left, right) = part.split.expect("only split parts are opened");
+        let split = part.split.expect("only split parts are opened");
         let task = &part.task;
         let left_task = Task {
             first: task.first,
-            bounds: left.bounds,
-            centroids: left.centroids,
+            bounds: split.left.bounds,
+            centroids: split.left.centroids,
             depth: task.depth + 1,
         };
         let right_task = Task {
-            first: task.first + middle,
-            bounds: right.bounds,
-            centroids: right.centroids,
+            first: task.first + split.middle,
+            bounds: split.right.bounds,
+            centroids: split.right.centroids,
             depth: task.depth + 1,
         };
-        let (left_items, right_items) = items.split_at_mut(middle);
-        #[cfg(feature = "parallel")]
-        if part.count > PARALLEL_THRESHOLD {
-            return rayon::join(
-                || self.part(left_items, left_task),
-                || self.part(right_items, right_task),
+        let left_plan = Plan::of(&left_task, split.left.count);
+        let right_plan = Plan::of(&right_task, split.right.count);
+        let Divide::ByBin { binning, last } = split.divide else {
+            let (left_items, right_items) = items.split_at_mut(split.middle);
+            return (
+                self.part(left_items, left_task),
+                self.part(right_items, right_task),
             );
+        };
+        let sides = [(left_task, left_plan), (right_task, right_plan)];
+        let len = |plan: Plan| plan.binning().map_or(0, |b| b.len);
+        match len(left_plan).max(len(right_plan)) {
+            // Two leaves (most opened parts are near the bottom): no bins to fill.
+            0 => self.open_with::<0>(items, &binning, last, &split, sides),
+            1..=4 => self.open_with::<4>(items, &binning, last, &split, sides),
+            5..=8 => self.open_with::<8>(items, &binning, last, &split, sides),
+            _ => self.open_with::<BINS>(items, &binning, last, &split, sides),
         }
+    }
+
+    /// [`Builder::open`]'s pass with `N` bins per child: partitions `items` by `binning`
+    /// (bins `0..=last` go left), bins each side by its child's plan, and splits both
+    /// children (`sides`: their tasks and plans).
+    fn open_with<const N: usize>(
+        &self,
+        items: &mut [Item],
+        binning: &Binning,
+        last: usize,
+        split: &Split,
+        sides: [(Task, Plan); 2],
+    ) -> (Part, Part) {
+        let [(left_task, left_plan), (right_task, right_plan)] = sides;
+        let (left, right) = (left_plan.binning(), right_plan.binning());
+        let (mut left_bins, mut right_bins) = ([Bin::EMPTY; N], [Bin::EMPTY; N]);
+        let mut to_left = |item: &Item| {
+            if let Some(b) = &left {
+                left_bins[b.of(item)].add(item.bounds());
+            }
+        };
+        let mut to_right = |item: &Item| {
+            if let Some(b) = &right {
+                right_bins[b.of(item)].add(item.bounds());
+            }
+        };
+        let task_bounds = split.left.bounds.union(split.right.bounds);
+        let middle = if task_bounds.min.is_finite() && task_bounds.max.is_finite() {
+            // With finite boxes no centroid is NaN, and the bin is a non-decreasing
+            // function of the centroid, so "in bins 0..=last" is "not beyond the largest
+            // centroid of those bins": one comparison instead of finding the bin.
+            let axis = binning.axis;
+            let largest = split.left.centroids.max[axis];
+            partition(
+                items,
+                |item| item.min[axis] + item.max[axis] <= largest,
+                &mut to_left,
+                &mut to_right,
+            )
+        } else {
+            partition(
+                items,
+                |item| binning.of(item) <= last,
+                &mut to_left,
+                &mut to_right,
+            )
+        };
+        debug_assert_eq!(middle, split.middle);
+        let (left_items, right_items) = items.split_at(middle);
         (
-            self.part(left_items, left_task),
-            self.part(right_items, right_task),
+            self.part_with(left_items, left_task, left_plan, Some(&left_bins)),
+            self.part_with(right_items, right_task, right_plan, Some(&right_bins)),
         )
     }
 
@@ -767,132 +972,135 @@ impl Builder {
         me as u32
     }
 
-    /// Where to split `items` (reordered so that the first `middle` go left) and the two
-    /// sides' bins, or `None` for a leaf.
-    fn split(&self, items: &mut [Item], task: &Task) -> Option<(usize, Bin, Bin)> {
-        let count = items.len();
-        if count <= 1 {
-            return None;
-        }
-        let extent = task.centroids.max - task.centroids.min;
-        let axis = extent.max_position();
-        if task.depth < MAX_DEPTH && extent[axis] > 0.0 {
-            return self.sah_split(items, task, axis);
-        }
-        // All centroids coincide (or the tree is deep): a leaf if it is small enough,
-        // otherwise a split by count so that the tree stays balanced.
-        if count <= MAX_LEAF_SIZE * 4 {
-            return None;
-        }
-        let middle = count / 2;
-        let side = |items: &[Item]| {
-            items.iter().fold(Bin::EMPTY, |mut bin, item| {
-                bin.add(item.bounds());
-                bin
-            })
-        };
-        let (left, right) = items.split_at(middle);
-        Some((middle, side(left), side(right)))
-    }
-
-    /// The cheapest split by the binned surface area heuristic along `axis` (on which the
-    /// centroids spread), or `None` when a leaf is cheaper and small enough.
-    fn sah_split(&self, items: &mut [Item], task: &Task, axis: usize) -> Option<(usize, Bin, Bin)> {
-        // Fewer bins for small nodes: most nodes are small, and the sweep's cost is per bin.
-        if items.len() <= 16 {
-            self.sah_split_with::<4>(items, task, axis)
-        } else if items.len() <= 256 {
-            self.sah_split_with::<8>(items, task, axis)
-        } else {
-            self.sah_split_with::<BINS>(items, task, axis)
-        }
-    }
-
-    fn sah_split_with<const N: usize>(
+    /// The cheapest split of `count` primitives with `bins` by the binned surface area
+    /// heuristic, or `None` when a leaf is cheaper and small enough.
+    fn sah_split(
         &self,
-        items: &mut [Item],
         task: &Task,
-        axis: usize,
-    ) -> Option<(usize, Bin, Bin)> {
-        let low = task.centroids.min[axis];
-        // A multiplication per primitive instead of a division; the last bin takes the
-        // centroids that rounding puts at or past its end.
-        let scale = N as f32 / (task.centroids.max[axis] - low);
-        let bin_of =
-            |b: &Bounds32| (((b.doubled_centroid()[axis] - low) * scale) as usize).min(N - 1);
-        let bin_all = |items: &[Item]| {
-            let mut bins = [Bin::EMPTY; N];
-            for item in items {
-                let b = item.bounds();
-                bins[bin_of(&b)].add(b);
-            }
-            bins
-        };
-        // Unions and sums do not depend on the order they are taken in, so binning large
-        // nodes in parallel gives the same bins.
-        #[cfg(feature = "parallel")]
-        let bins = if items.len() > PARALLEL_BINNING {
-            use rayon::prelude::*;
-            items.par_chunks(PARALLEL_BINNING / 2).map(bin_all).reduce(
-                || [Bin::EMPTY; N],
-                |a, b| std::array::from_fn(|i| a[i].union(b[i])),
-            )
-        } else {
-            bin_all(items)
-        };
-        #[cfg(not(feature = "parallel"))]
-        let bins = bin_all(items);
-        // Sweep from the right to know each right side, then from the left for the costs.
-        let mut right_sides = [Bin::EMPTY; N];
-        let mut accumulated = Bin::EMPTY;
-        for i in (1..N).rev() {
-            accumulated = accumulated.union(bins[i]);
-            right_sides[i] = accumulated;
+        count: usize,
+        binning: &Binning,
+        bins: &[Bin],
+    ) -> Option<Split> {
+        let n = bins.len();
+        // Sweep from the right for each right side's cost (area × count), then from the
+        // left for the costs of the splits; the sides' bins are joined only for the best.
+        let mut right_costs = [0.0f32; BINS];
+        let mut right_counts = [0usize; BINS];
+        let (mut bounds, mut accumulated) = (Bounds32::EMPTY, 0);
+        for i in (1..n).rev() {
+            bounds = bounds.union(bins[i].bounds);
+            accumulated += bins[i].count;
+            right_costs[i] = bounds.half_area() * accumulated as f32;
+            right_counts[i] = accumulated;
         }
-        let mut left = Bin::EMPTY;
-        let mut best: Option<(usize, f32, Bin)> = None;
-        for i in 0..N - 1 {
-            left = left.union(bins[i]);
-            let right = &right_sides[i + 1];
-            if left.count == 0 || right.count == 0 {
+        let (mut bounds, mut accumulated) = (Bounds32::EMPTY, 0);
+        let mut best: Option<(usize, f32)> = None;
+        for i in 0..n - 1 {
+            bounds = bounds.union(bins[i].bounds);
+            accumulated += bins[i].count;
+            if accumulated == 0 || right_counts[i + 1] == 0 {
                 continue;
             }
-            let cost = left.bounds.half_area() * left.count as f32
-                + right.bounds.half_area() * right.count as f32;
-            if best.is_none_or(|(_, best_cost, _)| cost < best_cost) {
-                best = Some((i, cost, left));
+            let cost = bounds.half_area() * accumulated as f32 + right_costs[i + 1];
+            if best.is_none_or(|(_, best_cost)| cost < best_cost) {
+                best = Some((i, cost));
             }
         }
         // The lowest and the highest centroid fall in the first and the last bin, so there
         // is always a split with primitives on both sides.
-        let (bin, cost, left) = best?;
+        let (last, cost) = best?;
         // Traversal costs about one primitive test; a leaf costs one test per primitive.
-        let count = items.len();
         let split_cost =
             self.traversal_cost + cost / task.bounds.half_area().max(f32::MIN_POSITIVE);
         if split_cost >= count as f32 && count <= MAX_LEAF_SIZE {
             return None;
         }
-        let middle = partition(items, |item| bin_of(&item.bounds()) <= bin);
-        debug_assert_eq!(middle, left.count);
-        Some((middle, left, right_sides[bin + 1]))
+        let left = bins[..=last]
+            .iter()
+            .fold(Bin::EMPTY, |side, &bin| side.union(bin));
+        let right = bins[last + 1..]
+            .iter()
+            .rev()
+            .fold(Bin::EMPTY, |side, &bin| side.union(bin));
+        Some(Split {
+            middle: left.count,
+            left,
+            right,
+            divide: Divide::ByBin {
+                binning: *binning,
+                last,
+            },
+        })
     }
 }
 
-/// Moves the elements for which `left` holds to the front; returns how many there are.
-fn partition<T>(items: &mut [T], left: impl Fn(&T) -> bool) -> usize {
+/// `items` sorted into the bins of `binning`. Unions and sums do not depend on the order
+/// they are taken in, so binning large nodes in parallel gives the same bins.
+fn bin_all(binning: &Binning, items: &[Item]) -> Bins {
+    #[cfg(feature = "parallel")]
+    if items.len() > PARALLEL_BINNING {
+        use rayon::prelude::*;
+        return items
+            .par_chunks(PARALLEL_BINNING / 2)
+            .map(|chunk| bin_all(binning, chunk))
+            .reduce(
+                || [Bin::EMPTY; BINS],
+                |a, b| std::array::from_fn(|i| a[i].union(b[i])),
+            );
+    }
+    let mut bins = [Bin::EMPTY; BINS];
+    binning.fill(&mut bins, items);
+    bins
+}
+
+/// All of `items` as one bin: their bounds and their centroids' bounds (in parallel for
+/// many items; unions do not depend on the order they are taken in).
+fn bin_one(items: &[Item]) -> Bin {
+    #[cfg(feature = "parallel")]
+    if items.len() > PARALLEL_BINNING {
+        use rayon::prelude::*;
+        return items
+            .par_chunks(PARALLEL_BINNING / 2)
+            .map(bin_one)
+            .reduce(|| Bin::EMPTY, Bin::union);
+    }
+    items.iter().fold(Bin::EMPTY, |mut bin, item| {
+        bin.add(item.bounds());
+        bin
+    })
+}
+
+/// Moves the elements for which `left` holds to the front (Hoare's scheme); returns how
+/// many there are. Each element is passed once, when its side is known, to `to_left` or
+/// `to_right`.
+fn partition<T>(
+    items: &mut [T],
+    left: impl Fn(&T) -> bool,
+    mut to_left: impl FnMut(&T),
+    mut to_right: impl FnMut(&T),
+) -> usize {
     let (mut i, mut j) = (0, items.len());
     loop {
+        // From the front, up to the first element that goes right.
         while i < j && left(&items[i]) {
+            to_left(&items[i]);
             i += 1;
         }
-        while i < j && !left(&items[j - 1]) {
+        if i == j {
+            return i;
+        }
+        // From the back, down to the first element that goes left (items[i] goes right).
+        while j - 1 > i && !left(&items[j - 1]) {
+            to_right(&items[j - 1]);
             j -= 1;
         }
-        if i >= j {
+        if j - 1 == i {
+            to_right(&items[i]);
             return i;
         }
         items.swap(i, j - 1);
+        to_left(&items[i]);
+        to_right(&items[j - 1]);
         i += 1;
         j -= 1;
     }
@@ -1089,6 +1297,35 @@ mod tests {
         let mut out = Vec::new();
         visit(bvh, 0, &mut out);
         out
+    }
+
+    #[test]
+    fn partition_moves_the_left_elements_to_the_front_and_reports_each_element_once() {
+        // Hoare's scheme on [5, 1, 4, 2, 3] with "≤ 2" going left: 5 stops the front scan,
+        // 3 goes right from the back and 2 stops it; 5 and 2 swap: [2, 1, 4, 5, 3]. Then 1
+        // goes left, 4 stops the front scan and is the last one left: it goes right.
+        let mut items = [5, 1, 4, 2, 3];
+        let (mut lefts, mut rights) = (Vec::new(), Vec::new());
+        let middle = partition(
+            &mut items,
+            |&x| x <= 2,
+            |&x| lefts.push(x),
+            |&x| rights.push(x),
+        );
+        assert_eq!(middle, 2);
+        assert_eq!(items, [2, 1, 4, 5, 3]);
+        assert_eq!(lefts, [2, 1]);
+        assert_eq!(rights, [3, 5, 4]);
+    }
+
+    #[test]
+    fn partition_of_all_left_or_all_right_moves_nothing() {
+        let mut items = [1, 2, 3];
+        let mut seen = 0;
+        assert_eq!(partition(&mut items, |_| true, |_| seen += 1, |_| {}), 3);
+        assert_eq!(partition(&mut items, |_| false, |_| {}, |_| seen += 1), 0);
+        assert_eq!(items, [1, 2, 3]);
+        assert_eq!(seen, 6);
     }
 
     #[test]

@@ -211,16 +211,18 @@ impl Mesh {
     /// Builds the BVH and stores every per-triangle array in its order.
     fn build_bvh(&mut self) {
         // The corners are `f32`, so their boxes in `f32` are exact.
-        let positions = &self.positions;
-        let boxes = self.triangles.iter().map(|&[i0, i1, i2]| {
+        let (positions, triangles) = (&self.positions, &self.triangles);
+        let bounds_of = |t: usize| {
+            let [i0, i1, i2] = triangles[t];
             Bounds32::around_triangle(
                 positions[i0 as usize],
                 positions[i1 as usize],
                 positions[i2 as usize],
             )
-        });
-        self.bounds = boxes.clone().fold(Aabb::EMPTY, |b, t| b.union(t.to_aabb()));
-        let (bvh, order) = Bvh::build_f32(boxes);
+        };
+        self.bounds =
+            (0..triangles.len()).fold(Aabb::EMPTY, |b, t| b.union(bounds_of(t).to_aabb()));
+        let (bvh, order) = Bvh::build_f32(triangles.len(), bounds_of);
         self.bvh = bvh;
         permute(&mut self.triangles, &order);
         if let Some(indices) = &mut self.normal_indices {
