@@ -508,6 +508,17 @@ struct Piece {
 }
 
 impl Piece {
+    /// An empty piece with room for the nodes of `primitives` primitives (as in
+    /// [`Placed::new`]), so that it is not moved as it grows: nodes are over-aligned, so
+    /// each move is an allocation and a copy. The room it does not use is never written.
+    #[cfg(feature = "parallel")]
+    fn with_room_for(primitives: usize) -> Self {
+        Self {
+            nodes: Vec::with_capacity(primitives / 3 + 16),
+            placed: Vec::with_capacity(primitives / 3 + 16),
+        }
+    }
+
     /// Appends the piece to `all`, renumbering its nodes with `global`.
     #[cfg(feature = "parallel")]
     fn append_to(&self, all: &mut Vec<Node>, global: impl Fn(u32) -> u32) {
@@ -944,7 +955,7 @@ impl Builder {
                     large
                         .into_par_iter()
                         .map(|(slot, items, child)| {
-                            let mut own = Piece::default();
+                            let mut own = Piece::with_room_for(child.count);
                             self.node(items, child, &mut own);
                             (slot, self.placed.place(own))
                         })
