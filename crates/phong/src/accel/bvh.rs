@@ -508,17 +508,6 @@ struct Piece {
 }
 
 impl Piece {
-    /// An empty piece with room for the nodes of `primitives` primitives (as in
-    /// [`Placed::new`]), so that it is not moved as it grows: nodes are over-aligned, so
-    /// each move is an allocation and a copy. The room it does not use is never written.
-    #[cfg(feature = "parallel")]
-    fn with_room_for(primitives: usize) -> Self {
-        Self {
-            nodes: Vec::with_capacity(primitives / 3 + 16),
-            placed: Vec::with_capacity(primitives / 3 + 16),
-        }
-    }
-
     /// Appends the piece to `all`, renumbering its nodes with `global`.
     #[cfg(feature = "parallel")]
     fn append_to(&self, all: &mut Vec<Node>, global: impl Fn(u32) -> u32) {
@@ -582,9 +571,16 @@ impl Placed {
                 root.append_to(&mut all, global);
                 all.swap(0, start);
                 all.remove(start);
-                // No `shrink_to_fit`: nodes are over-aligned, so it would allocate and copy
-                // the whole array; the reserved room never written is never resident.
-                return all;
+                // Copied into an array of the exact size, as `shrink_to_fit` would, but in
+                // parallel: nodes are over-aligned, so shrinking allocates and copies anyway,
+                // and the reserved room must go (freed memory the allocator put there can
+                // be resident: without this the dragon's render peaks at 124 MB, not 98).
+                let mut exact = Vec::new();
+                {
+                    use rayon::prelude::*;
+                    all.par_iter().copied().collect_into_vec(&mut exact);
+                }
+                return exact;
             }
         }
         // Nothing was placed: the root's piece is the tree as it is.
@@ -955,7 +951,7 @@ impl Builder {
                     large
                         .into_par_iter()
                         .map(|(slot, items, child)| {
-                            let mut own = Piece::with_room_for(child.count);
+                            let mut own = Piece::default();
                             self.node(items, child, &mut own);
                             (slot, self.placed.place(own))
                         })
