@@ -493,9 +493,18 @@ impl Scene {
                 range.max = t;
             }
         }
-        self.accel.bvh.closest_hit(ray, range, |i, range| {
-            consider(self.accel.bounded[i], range)
-        });
+        match self.accel.bounded[..] {
+            // One bounded object (a mesh on a ground plane): a mesh's own hierarchy starts
+            // with the same box test, so the scene's would only add a traversal per ray.
+            [object] => {
+                consider(object, range);
+            }
+            _ => {
+                self.accel.bvh.closest_hit(ray, range, |i, range| {
+                    consider(self.accel.bounded[i], range)
+                });
+            }
+        }
         closest
     }
 
@@ -522,10 +531,14 @@ impl Scene {
         let range = Interval::new(0.0, t_max);
         let occludes = |object: u32| self.objects[object as usize].shape.occludes(ray, range);
         self.accel.unbounded.iter().any(|&object| occludes(object))
-            || self
-                .accel
-                .bvh
-                .any_hit(ray, range, |i, _| occludes(self.accel.bounded[i]))
+            || match self.accel.bounded[..] {
+                // As in `closest_hit`: one bounded object needs no scene-level traversal.
+                [object] => occludes(object),
+                _ => self
+                    .accel
+                    .bvh
+                    .any_hit(ray, range, |i, _| occludes(self.accel.bounded[i])),
+            }
     }
 
     /// The objects whose bounds meet `frustum`: the only ones its rays need test.
