@@ -63,9 +63,13 @@ pub fn intersect_triangle(
     let (ax, ay) = (a[kx] - ray.shear.x * a[kz], a[ky] - ray.shear.y * a[kz]);
     let (bx, by) = (b[kx] - ray.shear.x * b[kz], b[ky] - ray.shear.y * b[kz]);
     let (cx, cy) = (c[kx] - ray.shear.x * c[kz], c[ky] - ray.shear.y * c[kz]);
-    // Scaled barycentric coordinates: edge functions of the three edges.
+    // Scaled barycentric coordinates: edge functions of the three edges. Opposite signs
+    // of `u` and `v` already mean a miss (most tests miss), so `w` waits for that check.
     let u = cx * by - cy * bx;
     let v = ax * cy - ay * cx;
+    if (u < 0.0 && v > 0.0) || (u > 0.0 && v < 0.0) {
+        return None;
+    }
     let w = bx * ay - by * ax;
     if (u < 0.0 || v < 0.0 || w < 0.0) && (u > 0.0 || v > 0.0 || w > 0.0) {
         return None;
