@@ -10,6 +10,7 @@ use std::sync::Once;
 
 use anyhow::{Context, Result, anyhow, bail};
 use plotters::coord::Shift;
+use plotters::coord::types::RangedCoordf64;
 use plotters::prelude::*;
 
 use crate::args::{LobeArgs, ModelArg, RowArgs};
@@ -141,6 +142,57 @@ fn drawing<E: std::error::Error + Send + Sync>(error: DrawingAreaErrorKind<E>) -
     anyhow!("cannot draw the plot: {error}")
 }
 
+/// A chart with `f64` axes, as both figures draw them.
+type Chart<'a, DB> = ChartContext<'a, DB, Cartesian2d<RangedCoordf64, RangedCoordf64>>;
+
+/// Draws the chart's grid and its two axis descriptions.
+fn draw_axes<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    x_desc: &str,
+    y_desc: &str,
+) -> Result<()> {
+    chart
+        .configure_mesh()
+        .x_desc(x_desc)
+        .y_desc(y_desc)
+        .label_style((FAMILY, 12))
+        .axis_desc_style((FAMILY, 14))
+        .draw()
+        .map_err(drawing)
+}
+
+/// Draws curve number `i` (its colour is the palette's `i`-th, round again past the end) with
+/// a legend entry `label`.
+fn draw_curve<DB: DrawingBackend>(
+    chart: &mut Chart<'_, DB>,
+    i: usize,
+    label: impl Into<String>,
+    points: impl IntoIterator<Item = (f64, f64)>,
+) -> Result<()> {
+    let color = PALETTE[i % PALETTE.len()];
+    chart
+        .draw_series(LineSeries::new(points, color.stroke_width(2)))
+        .map_err(drawing)?
+        .label(label)
+        .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2)));
+    Ok(())
+}
+
+/// Draws the legend of the chart's curves at `position`, over a pale background.
+fn draw_legend<'a, DB: DrawingBackend + 'a>(
+    chart: &mut Chart<'a, DB>,
+    position: SeriesLabelPosition,
+) -> Result<()> {
+    chart
+        .configure_series_labels()
+        .label_font((FAMILY, 14))
+        .position(position)
+        .background_style(WHITE.mix(0.85))
+        .border_style(BLACK)
+        .draw()
+        .map_err(drawing)
+}
+
 /// The lobe figure: polar on the left, cartesian on the right, one curve per `ns`.
 fn lobe_figure<DB: DrawingBackend>(
     root: &DrawingArea<DB, Shift>,
@@ -179,14 +231,7 @@ fn lobe_figure<DB: DrawingBackend>(
         .y_label_area_size(44)
         .build_cartesian_2d(-half_width..half_width, -0.05f64..1.15f64)
         .map_err(drawing)?;
-    chart
-        .configure_mesh()
-        .x_desc("spec · sin φ")
-        .y_desc("spec · cos φ  (along R)")
-        .label_style((FAMILY, 12))
-        .axis_desc_style((FAMILY, 14))
-        .draw()
-        .map_err(drawing)?;
+    draw_axes(&mut chart, "spec · sin φ", "spec · cos φ  (along R)")?;
     chart
         .draw_series(LineSeries::new(
             [(0.0, 0.0), (0.0, 1.1)],
@@ -201,28 +246,14 @@ fn lobe_figure<DB: DrawingBackend>(
         )))
         .map_err(drawing)?;
     for (i, &ns) in exponents.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
         let points = angles.iter().map(|&degrees| {
             let phi = degrees.to_radians();
             let spec = lobe_spec(model, phi, ns);
             (spec * phi.sin(), spec * phi.cos())
         });
-        chart
-            .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(drawing)?
-            .label(format!("ns = {ns}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        draw_curve(&mut chart, i, format!("ns = {ns}"), points)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .position(SeriesLabelPosition::UpperLeft)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(drawing)?;
+    draw_legend(&mut chart, SeriesLabelPosition::UpperLeft)?;
 
     // Cartesian: spec against φ in degrees.
     let mut chart = ChartBuilder::on(&cartesian)
@@ -232,36 +263,18 @@ fn lobe_figure<DB: DrawingBackend>(
         .y_label_area_size(44)
         .build_cartesian_2d(-90f64..90f64, 0f64..1.05f64)
         .map_err(drawing)?;
-    chart
-        .configure_mesh()
-        .x_desc("φ, the angle between V and R (degrees)")
-        .y_desc("specular factor spec")
-        .label_style((FAMILY, 12))
-        .axis_desc_style((FAMILY, 14))
-        .draw()
-        .map_err(drawing)?;
+    draw_axes(
+        &mut chart,
+        "φ, the angle between V and R (degrees)",
+        "specular factor spec",
+    )?;
     for (i, &ns) in exponents.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
         let points = angles
             .iter()
             .map(|&degrees| (degrees, lobe_spec(model, degrees.to_radians(), ns)));
-        chart
-            .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(drawing)?
-            .label(format!("ns = {ns}"))
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        draw_curve(&mut chart, i, format!("ns = {ns}"), points)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(drawing)?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
 /// `phong plot lobe`.
@@ -293,34 +306,12 @@ fn row_figure<DB: DrawingBackend>(
         .y_label_area_size(56)
         .build_cartesian_2d(0f64..width as f64, 0f64..top)
         .map_err(drawing)?;
-    chart
-        .configure_mesh()
-        .x_desc("pixel x")
-        .y_desc("term, mean of R, G, B (linear)")
-        .label_style((FAMILY, 12))
-        .axis_desc_style((FAMILY, 14))
-        .draw()
-        .map_err(drawing)?;
+    draw_axes(&mut chart, "pixel x", "term, mean of R, G, B (linear)")?;
     for (i, (name, values)) in series.iter().enumerate() {
-        let color = PALETTE[i % PALETTE.len()];
         let points = values.iter().enumerate().map(|(x, &v)| (x as f64 + 0.5, v));
-        chart
-            .draw_series(LineSeries::new(points, color.stroke_width(2)))
-            .map_err(drawing)?
-            .label(*name)
-            .legend(move |(x, y)| {
-                PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(2))
-            });
+        draw_curve(&mut chart, i, *name, points)?;
     }
-    chart
-        .configure_series_labels()
-        .label_font((FAMILY, 14))
-        .position(SeriesLabelPosition::UpperRight)
-        .background_style(WHITE.mix(0.85))
-        .border_style(BLACK)
-        .draw()
-        .map_err(drawing)?;
-    Ok(())
+    draw_legend(&mut chart, SeriesLabelPosition::UpperRight)
 }
 
 /// `phong plot row`.
