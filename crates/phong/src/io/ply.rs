@@ -1604,6 +1604,12 @@ mod tests {
         MeshPlace::Line { line, column: 0 }
     }
 
+    /// The `(place, message)` of the `Malformed` error that [`TRIANGLE`] gives with `from`
+    /// replaced by `to`.
+    fn malformed_triangle(from: &str, to: &str) -> (MeshPlace, String) {
+        malformed_at(parse(&TRIANGLE.replace(from, to)))
+    }
+
     const TRIANGLE: &str = "\
 ply
 format ascii 1.0
@@ -1793,6 +1799,16 @@ end_header
         );
     }
 
+    /// One `Writer` method a scalar type, named after it, that appends the value's bytes in
+    /// the writer's byte order.
+    macro_rules! writes {
+        ($($scalar:ident),*) => {$(
+            fn $scalar(&mut self, v: $scalar) -> &mut Self {
+                self.put(&v.to_le_bytes(), &v.to_be_bytes())
+            }
+        )*};
+    }
+
     /// Binary PLY data written value by value in either byte order.
     struct Writer {
         big_endian: bool,
@@ -1811,30 +1827,7 @@ end_header
                 .extend_from_slice(if self.big_endian { be } else { le });
             self
         }
-        fn u8(&mut self, v: u8) -> &mut Self {
-            self.put(&[v], &[v])
-        }
-        fn i8(&mut self, v: i8) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn i16(&mut self, v: i16) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn u16(&mut self, v: u16) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn i32(&mut self, v: i32) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn u32(&mut self, v: u32) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn f32(&mut self, v: f32) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
-        fn f64(&mut self, v: f64) -> &mut Self {
-            self.put(&v.to_le_bytes(), &v.to_be_bytes())
-        }
+        writes!(u8, i8, i16, u16, i32, u32, f32, f64);
         fn parse(&self) -> Result<MeshData, MeshError> {
             parse_ply(&self.bytes, Path::new("t.ply"))
         }
@@ -1992,8 +1985,8 @@ end_header
 
     #[test]
     fn an_unknown_format_names_the_accepted_ones() {
-        let text = TRIANGLE.replace("format ascii 1.0", "format binary_middle_endian 1.0");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) =
+            malformed_triangle("format ascii 1.0", "format binary_middle_endian 1.0");
         assert_eq!(place, line(2));
         assert!(message.contains("\"binary_middle_endian\""), "{message}");
         assert!(message.contains("binary_big_endian"), "{message}");
@@ -2001,8 +1994,7 @@ end_header
 
     #[test]
     fn an_unknown_property_type_is_an_error_at_its_line() {
-        let text = TRIANGLE.replace("property float y", "property half y");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("property float y", "property half y");
         assert_eq!(place, line(6));
         assert!(
             message.starts_with("unknown property type \"half\""),
@@ -2019,61 +2011,55 @@ end_header
 
     #[test]
     fn a_vertex_element_without_coordinates_is_an_error_at_its_line() {
-        let text = TRIANGLE.replace("property float z", "property float w");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("property float z", "property float w");
         assert_eq!(place, line(4));
         assert!(message.contains("x, y and z"), "{message}");
     }
 
     #[test]
     fn a_face_index_out_of_range_says_how_many_vertices_there_are() {
-        let text = TRIANGLE.replace("3 0 1 2", "3 0 1 3");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("3 0 1 2", "3 0 1 3");
         assert_eq!(place, line(14));
         assert!(message.contains("vertex 3"), "{message}");
         assert!(message.contains("the file has 3 vertices"), "{message}");
-        let negative = TRIANGLE.replace("3 0 1 2", "3 0 -1 2");
-        assert_eq!(malformed_at(parse(&negative)).0, line(14));
+        assert_eq!(malformed_triangle("3 0 1 2", "3 0 -1 2").0, line(14));
     }
 
     #[test]
     fn a_non_finite_coordinate_is_an_error_at_its_line() {
-        let text = TRIANGLE.replace("1 0 0\n", "1 nan 0\n");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("1 0 0\n", "1 nan 0\n");
         assert_eq!(place, line(12));
         assert!(message.contains("vertex 1: y is NaN"), "{message}");
         // 1e39 is beyond f32's range (about 3.4e38), so it would become infinite.
-        let text = TRIANGLE.replace("0 1 0\n", "0 1 1e39\n");
-        assert_eq!(malformed_at(parse(&text)).0, line(13));
+        assert_eq!(malformed_triangle("0 1 0\n", "0 1 1e39\n").0, line(13));
     }
 
     #[test]
     fn a_line_with_too_few_or_too_many_values_is_an_error() {
-        let short = TRIANGLE.replace("1 0 0\n", "1 0\n");
-        let (place, message) = malformed_at(parse(&short));
+        let (place, message) = malformed_triangle("1 0 0\n", "1 0\n");
         assert_eq!(place, line(12));
         assert!(message.contains("vertex 1"), "{message}");
-        let long = TRIANGLE.replace("1 0 0\n", "1 0 0 4\n");
-        let (place, message) = malformed_at(parse(&long));
+        let (place, message) = malformed_triangle("1 0 0\n", "1 0 0 4\n");
         assert_eq!(place, line(12));
         assert!(message.contains("1 value(s) more"), "{message}");
     }
 
     #[test]
     fn an_ascii_value_that_is_not_a_number_of_its_type_is_an_error() {
-        let text = TRIANGLE.replace("3 0 1 2", "3 0 1 two");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("3 0 1 2", "3 0 1 two");
         assert_eq!(place, line(14));
         assert!(message.contains("\"two\""), "{message}");
         // 300 does not fit the uchar count.
-        let text = TRIANGLE.replace("3 0 1 2", "300 0 1 2");
-        assert!(malformed_at(parse(&text)).1.contains("uchar"));
+        assert!(
+            malformed_triangle("3 0 1 2", "300 0 1 2")
+                .1
+                .contains("uchar")
+        );
     }
 
     #[test]
     fn an_ascii_file_that_ends_early_says_which_record_is_missing() {
-        let text = TRIANGLE.replace("3 0 1 2\n", "");
-        let (place, message) = malformed_at(parse(&text));
+        let (place, message) = malformed_triangle("3 0 1 2\n", "");
         assert_eq!(place, line(13));
         assert!(message.contains("face 0"), "{message}");
     }
