@@ -18,7 +18,7 @@ use phong::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use phong::material::{Illumination, Material};
 use phong::math::{Interval, Ray, Vec3};
 use phong::mesh::MeshData;
-use phong::render::{RenderControl, RenderStats, render, surface_point, trace};
+use phong::render::{RenderStats, surface_point, trace};
 use phong::scene::{NamedMaterial, Object, RenderSettings, Scene};
 use phong::shading::{
     SpecularModel, SurfaceFrame, Terms, Viewer, blinn_phong_specular, halfway, light_terms,
@@ -26,6 +26,11 @@ use phong::shading::{
 };
 use proptest::prelude::*;
 use proptest::test_runner::TestCaseError;
+
+mod common;
+use common::render_scene;
+use common::scene_text::{demo_camera, sphere_on_floor};
+use common::strategies::{self, color, point_in, random_material, random_projection, unit_vector};
 
 // ---------------------------------------------------------------------------------------
 // The bound and the pixel check
@@ -127,12 +132,6 @@ fn check_pixels(scene: &Scene, image: &Framebuffer) -> Result<(), TestCaseError>
     Ok(())
 }
 
-fn render_scene(scene: &Scene) -> Framebuffer {
-    render(scene, RenderControl::default())
-        .expect("nothing cancels this render")
-        .0
-}
-
 fn close(got: f64, want: f64, tolerance: f64) -> bool {
     (got - want).abs() <= tolerance * want.abs().max(1.0)
 }
@@ -149,6 +148,48 @@ fn assert_every_pixel(image: &Framebuffer, want: Color, tolerance: f64) {
             }
         }
     }
+}
+
+/// `light` moved to `position`; a directional light, which has no position, is left as it is.
+fn moved_to(light: Light, position: Vec3) -> Light {
+    match light {
+        Light::Point(mut light) => {
+            light.position = position;
+            Light::Point(light)
+        }
+        Light::Spot(mut light) => {
+            light.position = position;
+            Light::Spot(light)
+        }
+        other => other,
+    }
+}
+
+/// Every pixel of `image` (one sample, so its centre ray is the only one) whose ray meets a
+/// surface of `scene` is `unlit`, within 1e-6; every other pixel is the background.
+fn check_unlit_wherever_hit(
+    scene: &Scene,
+    image: &Framebuffer,
+    unlit: Color,
+) -> Result<(), TestCaseError> {
+    let (width, height) = (image.width(), image.height());
+    for y in 0..height {
+        for x in 0..width {
+            let ray = scene.camera.pixel_center_ray(x, y, width, height);
+            let want = match scene.closest_hit(&ray, Interval::POSITIVE) {
+                Some(_) => unlit,
+                None => scene.settings.background,
+            };
+            let pixel = image.linear(x, y);
+            for channel in 0..3 {
+                prop_assert!(
+                    close(f64::from(pixel[channel]), want[channel], 1e-6),
+                    "pixel ({x}, {y}) = {pixel:?}, expected {want:?}"
+                );
+            }
+        }
+    }
+    Ok(())
 }
 
 fn one_material_scene(
@@ -236,21 +277,6 @@ fn mesh_shape(
 // Strategies
 // ---------------------------------------------------------------------------------------
 
-fn unit_vector() -> impl Strategy<Value = Vec3> {
-    (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_filter_map("too short to normalise", |v| {
-        let v = Vec3::new(v.0, v.1, v.2);
-        (v.length() > 0.1).then(|| v.normalize())
-    })
-}
-
-fn point_in(half_size: f64) -> impl Strategy<Value = Vec3> + Clone {
-    prop::array::uniform3(-half_size..half_size).prop_map(Vec3::from_array)
-}
-
-fn color(max: f64) -> impl Strategy<Value = Color> {
-    prop::array::uniform3(0.0..max).prop_map(Color::from_array)
-}
-
 /// `10^e` for `e` uniform in `[low, high]`: magnitudes spread over many decades.
 fn magnitude(low: f64, high: f64) -> impl Strategy<Value = f64> {
     (low..=high).prop_map(|e: f64| 10f64.powf(e).min(f64::MAX))
@@ -267,126 +293,15 @@ fn any_ns() -> impl Strategy<Value = f64> {
     ]
 }
 
-fn random_material(mirrors: bool, ns: BoxedStrategy<f64>) -> impl Strategy<Value = Material> {
-    (
-        prop::option::of(color(1.0)),
-        color(1.0),
-        color(1.0),
-        ns,
-        color(1.0),
-        color(0.3),
-    )
-        .prop_map(move |(ka, kd, ks, ns, kr, ke)| Material {
-            ka: ka.unwrap_or(kd),
-            kd,
-            ks,
-            ns,
-            kr: if mirrors { kr } else { Color::ZERO },
-            ke,
-            illumination: Illumination::Full,
-        })
-}
-
-fn random_attenuation() -> impl Strategy<Value = Attenuation> {
-    (0.0..2.0f64, 0.0..1.0f64, 0.0..0.5f64).prop_map(|(constant, linear, quadratic)| Attenuation {
-        constant,
-        linear,
-        quadratic,
-    })
-}
-
-/// A point, directional or spot light placed by `position` (so that callers can put lights
-/// inside objects or on surfaces).
+/// A light placed by `position` (see [`strategies::light_at`]) whose spot exponent may be
+/// any the validator accepts, up to 10^308.
 fn light_at(position: impl Strategy<Value = Vec3> + Clone) -> impl Strategy<Value = Light> {
-    prop_oneof![
-        (
-            position.clone(),
-            color(1.5),
-            random_attenuation(),
-            any::<bool>()
-        )
-            .prop_map(|(position, intensity, attenuation, shadows)| {
-                Light::Point(PointLight {
-                    position,
-                    intensity,
-                    attenuation,
-                    shadows,
-                })
-            }),
-        (unit_vector(), color(1.5), any::<bool>()).prop_map(|(direction, intensity, shadows)| {
-            Light::Directional(DirectionalLight {
-                direction,
-                intensity,
-                shadows,
-            })
-        }),
-        (
-            position,
-            unit_vector(),
-            1.0..=90.0f64,
-            prop_oneof![0.0..20.0f64, magnitude(0.0, 308.0)],
-            color(1.5),
-            random_attenuation(),
-            any::<bool>()
-        )
-            .prop_map(
-                |(
-                    position,
-                    direction,
-                    cutoff_degrees,
-                    exponent,
-                    intensity,
-                    attenuation,
-                    shadows,
-                )| {
-                    Light::Spot(SpotLight {
-                        position,
-                        direction,
-                        cutoff_degrees,
-                        exponent,
-                        intensity,
-                        attenuation,
-                        shadows,
-                    })
-                }
-            ),
-    ]
+    strategies::light_at(position, prop_oneof![0.0..20.0f64, magnitude(0.0, 308.0)])
 }
 
+/// The settings of an image up to 8 × 8 with up to 2 samples a pixel.
 fn random_settings(mirrors: bool) -> impl Strategy<Value = RenderSettings> {
-    (
-        1..=8u32,
-        1..=8u32,
-        1..=2u32,
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
-        0..=3u32,
-        color(1.0),
-    )
-        .prop_map(
-            move |(width, height, samples, blinn, infinite, shadows, max_depth, background)| {
-                RenderSettings {
-                    width,
-                    height,
-                    samples,
-                    model: if blinn {
-                        SpecularModel::BlinnPhong
-                    } else {
-                        SpecularModel::Phong
-                    },
-                    viewer: if infinite {
-                        Viewer::Infinite
-                    } else {
-                        Viewer::Local
-                    },
-                    shadows,
-                    max_depth: if mirrors { max_depth } else { 0 },
-                    background,
-                    ..RenderSettings::default()
-                }
-            },
-        )
+    strategies::random_settings(1..=8, 1..=8, 1..=2, mirrors)
 }
 
 /// A shape before it is placed in a scene of some scale.
@@ -521,13 +436,6 @@ impl ScenePlan {
             objects,
         )
     }
-}
-
-fn random_projection() -> impl Strategy<Value = Projection> {
-    prop_oneof![
-        (20.0..120.0f64).prop_map(|fov_y_degrees| Projection::Perspective { fov_y_degrees }),
-        (1.0..8.0f64).prop_map(|ortho_height| Projection::Orthographic { ortho_height }),
-    ]
 }
 
 /// A random scene of 1–4 objects (spheres, planes, icosphere meshes), 1–3 lights, 1–3
@@ -803,11 +711,7 @@ proptest! {
         // arithmetic N·L = 0 at every point of the plane; in floating point the light is
         // within about 1e-16 of it. Every pixel that sees the plane is ke + ka·Ia.
         let on_plane = anywhere - (anywhere - point).dot(normal) * normal;
-        let light = match light {
-            Light::Point(mut light) => { light.position = on_plane; Light::Point(light) }
-            Light::Spot(mut light) => { light.position = on_plane; Light::Spot(light) }
-            other => other,
-        };
+        let light = moved_to(light, on_plane);
         let eye = point + 4.0 * normal + Vec3::new(0.3, -0.2, 0.1);
         let scene = one_material_scene(
             RenderSettings { shadows, model, ..small(8, 8) },
@@ -819,23 +723,7 @@ proptest! {
         );
         let image = render_scene(&scene);
         check_pixels(&scene, &image)?;
-        let unlit = material.ke + material.ka * ambient;
-        for y in 0..8 {
-            for x in 0..8 {
-                let ray = scene.camera.pixel_center_ray(x, y, 8, 8);
-                let want = match scene.closest_hit(&ray, Interval::POSITIVE) {
-                    Some(_) => unlit,
-                    None => scene.settings.background,
-                };
-                let pixel = image.linear(x, y);
-                for channel in 0..3 {
-                    prop_assert!(
-                        close(f64::from(pixel[channel]), want[channel], 1e-6),
-                        "pixel ({x}, {y}) = {pixel:?}, expected {want:?}"
-                    );
-                }
-            }
-        }
+        check_unlit_wherever_hit(&scene, &image, material.ke + material.ka * ambient)?;
     }
 
     #[test]
@@ -853,11 +741,7 @@ proptest! {
         // so N·L = −sin(θ/2) ≤ 0: the light is behind every point of the outside. Every
         // pixel that sees the sphere is ke + ka·Ia.
         let on_sphere = center + radius * direction;
-        let light = match light {
-            Light::Point(mut light) => { light.position = on_sphere; Light::Point(light) }
-            Light::Spot(mut light) => { light.position = on_sphere; Light::Spot(light) }
-            other => other,
-        };
+        let light = moved_to(light, on_sphere);
         let scene = one_material_scene(
             RenderSettings { shadows, ..small(8, 8) },
             Camera::look_at(Vec3::new(0.5, 0.5, 5.0), center, Vec3::Y, perspective(40.0)).unwrap(),
@@ -868,23 +752,7 @@ proptest! {
         );
         let image = render_scene(&scene);
         check_pixels(&scene, &image)?;
-        let unlit = material.ke + material.ka * ambient;
-        for y in 0..8 {
-            for x in 0..8 {
-                let ray = scene.camera.pixel_center_ray(x, y, 8, 8);
-                let want = match scene.closest_hit(&ray, Interval::POSITIVE) {
-                    Some(_) => unlit,
-                    None => scene.settings.background,
-                };
-                let pixel = image.linear(x, y);
-                for channel in 0..3 {
-                    prop_assert!(
-                        close(f64::from(pixel[channel]), want[channel], 1e-6),
-                        "pixel ({x}, {y}) = {pixel:?}, expected {want:?}"
-                    );
-                }
-            }
-        }
+        check_unlit_wherever_hit(&scene, &image, material.ke + material.ka * ambient)?;
     }
 }
 
@@ -1669,6 +1537,33 @@ proptest! {
     }
 }
 
+/// Two objects in a tie, `shapes[i]` of `materials[i]`, under a directional light of
+/// intensity 1 along `light_direction` and ambient 0.125, seen from `eye` looking at the
+/// origin with fov_y = 40°.
+fn tie_scene(
+    settings: RenderSettings,
+    eye: Vec3,
+    light_direction: Vec3,
+    materials: [(&str, Material); 2],
+    shapes: [Shape; 2],
+) -> Scene {
+    Scene::new(
+        settings,
+        Camera::look_at(eye, Vec3::ZERO, Vec3::Y, perspective(40.0)).unwrap(),
+        Color::splat(0.125),
+        vec![directional(light_direction, 1.0)],
+        materials
+            .into_iter()
+            .map(|(name, material)| NamedMaterial::new(name, material))
+            .collect(),
+        shapes
+            .into_iter()
+            .enumerate()
+            .map(|(material, shape)| Object { shape, material })
+            .collect(),
+    )
+}
+
 #[test]
 fn of_two_coincident_planes_facing_opposite_ways_the_first_in_the_file_is_seen() {
     // y = 0 twice, normals +y and −y, red and blue, lit from straight above (N·L = 1 after
@@ -1683,26 +1578,12 @@ fn of_two_coincident_planes_facing_opposite_ways_the_first_in_the_file_is_seen()
             normal,
         })
     });
-    let scene = Scene::new(
+    let scene = tie_scene(
         small(8, 8),
-        Camera::look_at(
-            Vec3::new(0.0, 3.0, 3.0),
-            Vec3::ZERO,
-            Vec3::Y,
-            perspective(40.0),
-        )
-        .unwrap(),
-        Color::splat(0.125),
-        vec![directional(-Vec3::Y, 1.0)],
-        vec![
-            NamedMaterial::new("red", red),
-            NamedMaterial::new("blue", blue),
-        ],
-        planes
-            .into_iter()
-            .enumerate()
-            .map(|(material, shape)| Object { shape, material })
-            .collect(),
+        Vec3::new(0.0, 3.0, 3.0),
+        -Vec3::Y,
+        [("red", red), ("blue", blue)],
+        planes,
     );
     let image = render_scene(&scene);
     assert_eq!(image, render_scene(&scene));
@@ -1723,31 +1604,12 @@ fn of_two_identical_spheres_the_first_in_the_file_is_seen_at_every_pixel() {
             radius: 1.0,
         })
     };
-    let scene = Scene::new(
+    let scene = tie_scene(
         small(15, 15),
-        Camera::look_at(
-            Vec3::new(0.0, 0.0, 4.0),
-            Vec3::ZERO,
-            Vec3::Y,
-            perspective(40.0),
-        )
-        .unwrap(),
-        Color::splat(0.125),
-        vec![directional(-Vec3::Z, 1.0)],
-        vec![
-            NamedMaterial::new("blue", blue),
-            NamedMaterial::new("red", red),
-        ],
-        vec![
-            Object {
-                shape: sphere(),
-                material: 0,
-            },
-            Object {
-                shape: sphere(),
-                material: 1,
-            },
-        ],
+        Vec3::new(0.0, 0.0, 4.0),
+        -Vec3::Z,
+        [("blue", blue), ("red", red)],
+        [sphere(), sphere()],
     );
     let image = render_scene(&scene);
     let mut seen = 0;
@@ -1899,10 +1761,7 @@ width = 12
 height = 12
 max_depth = 3
 background = [{max}, 0.0, {max}]
-[camera]
-position = [0.0, 1.5, 6.0]
-look_at = [0.0, 0.5, 0.0]
-[ambient]
+{camera}[ambient]
 intensity = {max}
 [[lights]]
 type = "point"
@@ -1927,17 +1786,9 @@ ka = 0.0
 ks = {max}
 ns = 1.0
 kr = [0.0, {max}, 1.0]
-[[objects]]
-type = "sphere"
-center = [0.0, 0.5, 0.0]
-radius = 0.5
-material = "shiny"
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 1.0, 0.0]
-material = "mirror"
-"#
+{objects}"#,
+        camera = demo_camera(),
+        objects = sphere_on_floor("shiny", "mirror"),
     );
     let scene = parse_scene(&text, "largest.toml").expect("every number is finite and ≥ 0");
     let image = render_scene(&scene);

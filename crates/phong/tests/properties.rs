@@ -8,126 +8,35 @@
 use phong::camera::{Camera, Projection};
 use phong::color::Color;
 use phong::geometry::{Plane, Shape, Sphere};
-use phong::image::Framebuffer;
-use phong::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
-use phong::material::{Illumination, Material};
+use phong::light::{DirectionalLight, Light, PointLight};
+use phong::material::Material;
 use phong::math::{Interval, Vec3};
-use phong::render::{RenderControl, RenderStats, render, sample_offset, trace};
+use phong::render::{RenderStats, sample_offset, trace};
 use phong::scene::{NamedMaterial, Object, RenderSettings, Scene};
 use phong::shading::{
     SpecularModel, Viewer, blinn_phong_specular, lambert, phong_specular, reflect,
 };
 use proptest::prelude::*;
 
+mod common;
+use common::render_scene;
+use common::strategies::{
+    self, color, point_in, random_attenuation, random_projection, unit_vector,
+};
+
 // ---------------------------------------------------------------------------------------
 // Strategies
 // ---------------------------------------------------------------------------------------
 
-fn unit_vector() -> impl Strategy<Value = Vec3> {
-    (-1.0..1.0f64, -1.0..1.0f64, -1.0..1.0f64).prop_filter_map("too short to normalise", |v| {
-        let v = Vec3::new(v.0, v.1, v.2);
-        (v.length() > 0.1).then(|| v.normalize())
-    })
-}
-
-fn point_in(half_size: f64) -> impl Strategy<Value = Vec3> {
-    (
-        -half_size..half_size,
-        -half_size..half_size,
-        -half_size..half_size,
-    )
-        .prop_map(|(x, y, z)| Vec3::new(x, y, z))
-}
-
-/// A colour with channels in `[0, max)`.
-fn color(max: f64) -> impl Strategy<Value = Color> {
-    (0.0..max, 0.0..max, 0.0..max).prop_map(|(r, g, b)| Color::new(r, g, b))
-}
-
-/// A material; `kr` is zero unless `mirrors`.
+/// A material with `ns` below 200; `kr` is zero unless `mirrors`.
 fn random_material(mirrors: bool) -> impl Strategy<Value = Material> {
-    (
-        prop::option::of(color(1.0)),
-        color(1.0),
-        color(1.0),
-        0.0..200.0f64,
-        color(1.0),
-        color(0.3),
-    )
-        .prop_map(move |(ka, kd, ks, ns, kr, ke)| Material {
-            ka: ka.unwrap_or(kd),
-            kd,
-            ks,
-            ns,
-            kr: if mirrors { kr } else { Color::ZERO },
-            ke,
-            illumination: Illumination::Full,
-        })
+    strategies::random_material(mirrors, 0.0..200.0f64)
 }
 
-fn random_attenuation() -> impl Strategy<Value = Attenuation> {
-    (0.0..2.0f64, 0.0..1.0f64, 0.0..0.5f64).prop_map(|(constant, linear, quadratic)| Attenuation {
-        constant,
-        linear,
-        quadratic,
-    })
-}
-
-/// A point, directional or spot light with intensity up to 1.5 per channel.
+/// A point, directional or spot light within 6 units of the origin, a spot's exponent
+/// below 20.
 fn random_light() -> impl Strategy<Value = Light> {
-    prop_oneof![
-        (
-            point_in(6.0),
-            color(1.5),
-            random_attenuation(),
-            any::<bool>()
-        )
-            .prop_map(|(position, intensity, attenuation, shadows)| {
-                Light::Point(PointLight {
-                    position,
-                    intensity,
-                    attenuation,
-                    shadows,
-                })
-            }),
-        (unit_vector(), color(1.5), any::<bool>()).prop_map(|(direction, intensity, shadows)| {
-            Light::Directional(DirectionalLight {
-                direction,
-                intensity,
-                shadows,
-            })
-        }),
-        (
-            point_in(6.0),
-            unit_vector(),
-            1.0..=90.0f64,
-            0.0..20.0f64,
-            color(1.5),
-            random_attenuation(),
-            any::<bool>()
-        )
-            .prop_map(
-                |(
-                    position,
-                    direction,
-                    cutoff_degrees,
-                    exponent,
-                    intensity,
-                    attenuation,
-                    shadows,
-                )| {
-                    Light::Spot(SpotLight {
-                        position,
-                        direction,
-                        cutoff_degrees,
-                        exponent,
-                        intensity,
-                        attenuation,
-                        shadows,
-                    })
-                }
-            ),
-    ]
+    strategies::light_at(point_in(6.0), 0.0..20.0f64)
 }
 
 fn random_shape() -> impl Strategy<Value = Shape> {
@@ -136,13 +45,6 @@ fn random_shape() -> impl Strategy<Value = Shape> {
             .prop_map(|(center, radius)| Shape::Sphere(Sphere { center, radius })),
         1 => (point_in(3.0), unit_vector())
             .prop_map(|(point, normal)| Shape::Plane(Plane { point, normal })),
-    ]
-}
-
-fn random_projection() -> impl Strategy<Value = Projection> {
-    prop_oneof![
-        (20.0..120.0f64).prop_map(|fov_y_degrees| Projection::Perspective { fov_y_degrees }),
-        (1.0..8.0f64).prop_map(|ortho_height| Projection::Orthographic { ortho_height }),
     ]
 }
 
@@ -157,40 +59,9 @@ fn random_camera() -> impl Strategy<Value = Camera> {
     )
 }
 
+/// The settings of an image up to 5 × 4 with up to 3 samples a pixel and mirrors to depth 3.
 fn random_settings() -> impl Strategy<Value = RenderSettings> {
-    (
-        1..=5u32,
-        1..=4u32,
-        1..=3u32,
-        any::<bool>(),
-        any::<bool>(),
-        any::<bool>(),
-        0..=3u32,
-        color(1.0),
-    )
-        .prop_map(
-            |(width, height, samples, blinn, infinite, shadows, max_depth, background)| {
-                RenderSettings {
-                    width,
-                    height,
-                    samples,
-                    model: if blinn {
-                        SpecularModel::BlinnPhong
-                    } else {
-                        SpecularModel::Phong
-                    },
-                    viewer: if infinite {
-                        Viewer::Infinite
-                    } else {
-                        Viewer::Local
-                    },
-                    shadows,
-                    max_depth,
-                    background,
-                    ..RenderSettings::default()
-                }
-            },
-        )
+    strategies::random_settings(1..=5, 1..=4, 1..=3, true)
 }
 
 /// A random valid scene: 1–4 objects, 1–3 lights of any kinds, 1–3 materials.
@@ -218,12 +89,6 @@ fn random_scene(mirrors: bool) -> impl Strategy<Value = Scene> {
                 .collect();
             Scene::new(settings, camera, ambient, lights, materials, objects)
         })
-}
-
-fn render_scene(scene: &Scene) -> Framebuffer {
-    render(scene, RenderControl::default())
-        .expect("nothing cancels this render")
-        .0
 }
 
 // ---------------------------------------------------------------------------------------
