@@ -7,38 +7,30 @@ use phong::image::Framebuffer;
 use phong::io::parse_scene;
 use phong::render::{RenderControl, render};
 
-const SCENE: &str = r#"
-[render]
-width = 24
-height = 16
+mod common;
+use common::scene_text::{SPOT_OVERHEAD, demo_camera, plane, point_light, render_table, sphere};
+
+/// The scene, with `samples` rays per pixel.
+fn scene_text(samples: u32) -> String {
+    format!(
+        r#"
+{render}samples = {samples}
 max_depth = 3
 background = [0.1, 0.2, 0.3]
 
-[camera]
-position = [0.0, 1.5, 6.0]
-look_at = [0.0, 0.5, 0.0]
-fov_y = 50.0
+{camera}fov_y = 50.0
 
 [ambient]
 intensity = 0.15
 
-[[lights]]
-type = "point"
-position = [4.0, 6.0, 5.0]
-attenuation = [1.0, 0.05, 0.01]
+{key_light}attenuation = [1.0, 0.05, 0.01]
 
 [[lights]]
 type = "directional"
 direction = [-1.0, -1.0, -0.5]
 intensity = [0.4, 0.3, 0.2]
 
-[[lights]]
-type = "spot"
-position = [0.0, 5.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-cutoff = 25.0
-exponent = 10.0
-
+{SPOT_OVERHEAD}
 [materials.red_plastic]
 kd = [0.7, 0.1, 0.1]
 ks = 0.5
@@ -50,29 +42,19 @@ ks = 0.8
 ns = 200.0
 kr = 0.8
 
-[[objects]]
-type = "sphere"
-center = [-0.7, 0.5, 0.0]
-radius = 0.5
-material = "red_plastic"
+{red}{mirror}{floor}"#,
+        render = render_table(24, 16),
+        camera = demo_camera(),
+        key_light = point_light([4.0, 6.0, 5.0]),
+        red = sphere([-0.7, 0.5, 0.0], 0.5, "red_plastic"),
+        mirror = sphere([0.7, 0.5, 0.2], 0.5, "mirror"),
+        floor = plane([0.0, 0.0, 0.0], [0.0, 1.0, 0.0], "mirror"),
+    )
+}
 
-[[objects]]
-type = "sphere"
-center = [0.7, 0.5, 0.2]
-radius = 0.5
-material = "mirror"
-
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 1.0, 0.0]
-material = "mirror"
-"#;
-
-/// Renders `SCENE` with `samples` rays per pixel on a pool of `threads` threads.
+/// Renders the scene with `samples` rays per pixel on a pool of `threads` threads.
 fn render_on(threads: usize, samples: u32) -> Framebuffer {
-    let text = SCENE.replace("[render]", &format!("[render]\nsamples = {samples}"));
-    let scene = parse_scene(&text, "determinism.toml").unwrap();
+    let scene = parse_scene(&scene_text(samples), "determinism.toml").unwrap();
     rayon::ThreadPoolBuilder::new()
         .num_threads(threads)
         .build()

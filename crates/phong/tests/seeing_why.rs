@@ -13,35 +13,25 @@ use phong::lint::lint;
 use phong::render::{RenderControl, render};
 use phong::scene::{Limits, Scene};
 
+mod common;
+use common::scene_text::{
+    SPOT_OVERHEAD, camera, demo_camera, plane, point_light, render_table, sphere, sphere_on_floor,
+};
+
 /// A small scene with a mirror floor, a spot light, shadows, an icosphere mesh (read through a
 /// loader that needs no file) and a sphere seen from inside-out for the two-sided flip.
-fn test_scene(render_table: &str, mesh_shading: &str) -> Scene {
+fn test_scene(render_keys: &str, mesh_shading: &str) -> Scene {
     let text = format!(
         r#"
-[render]
-width = 40
-height = 30
-{render_table}
+{render}{render_keys}
 
-[camera]
-position = [0.0, 1.5, 6.0]
-look_at = [0.0, 0.5, 0.0]
-
+{camera}
 [ambient]
 intensity = 0.2
 
-[[lights]]
-type = "point"
-position = [4.0, 6.0, 5.0]
-attenuation = [1.0, 0.02, 0.01]
+{key_light}attenuation = [1.0, 0.02, 0.01]
 
-[[lights]]
-type = "spot"
-position = [0.0, 5.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-cutoff = 25.0
-exponent = 10.0
-
+{SPOT_OVERHEAD}
 [[lights]]
 type = "directional"
 direction = [-1.0, -1.0, -0.5]
@@ -63,18 +53,7 @@ kd = [0.1, 0.2, 0.6]
 ks = 0.3
 ns = 10.0
 
-[[objects]]
-type = "sphere"
-center = [0.0, 0.5, 0.0]
-radius = 0.5
-material = "red"
-
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 1.0, 0.0]
-material = "mirror"
-
+{objects}
 [[objects]]
 type = "mesh"
 file = "ico.obj"
@@ -82,7 +61,11 @@ material = "blue"
 shading = "{mesh_shading}"
 translate = [1.3, 0.45, 0.5]
 scale = 0.45
-"#
+"#,
+        render = render_table(40, 30),
+        camera = demo_camera(),
+        key_light = point_light([4.0, 6.0, 5.0]),
+        objects = sphere_on_floor("red", "mirror"),
     );
     parse(&text)
 }
@@ -187,29 +170,39 @@ fn a_pixel_outside_the_image_has_no_explanation() {
 /// A plane at z = 0 facing +z, seen head-on from (0, 0, 5) and lit by a point light at the eye.
 fn head_on(material: &str, extra: &str) -> Scene {
     parse(&format!(
-        r#"
-[render]
-width = 3
-height = 3
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[ambient]
-intensity = 0.1
-[[lights]]
-type = "point"
-position = [0.0, 0.0, 5.0]
-intensity = 0.5
-[materials.m]
-{material}
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-material = "m"
-{extra}
-"#
+        "{render}{camera}[ambient]\nintensity = 0.1\n{light}intensity = 0.5\n\
+         [materials.m]\n{material}\n{plane}{extra}\n",
+        render = render_table(3, 3),
+        camera = camera(EYE, ORIGIN),
+        light = point_light(EYE),
+        plane = plane(ORIGIN, [0.0, 0.0, 1.0], "m"),
     ))
+}
+
+/// The eye of the 3×3 head-on views.
+const EYE: [f64; 3] = [0.0, 0.0, 5.0];
+const ORIGIN: [f64; 3] = [0.0, 0.0, 0.0];
+
+/// A 3×3 view from [`EYE`] of a plane through the origin with normal `plane_normal`, lit by
+/// a point light at `light`, and a sphere of `radius` at `center` that may shadow it; both of
+/// `kd = 0.5`.
+fn plane_and_sphere(
+    light: [f64; 3],
+    plane_normal: [f64; 3],
+    center: [f64; 3],
+    radius: f64,
+) -> Scene {
+    parse(
+        &[
+            render_table(3, 3),
+            camera(EYE, ORIGIN),
+            point_light(light),
+            "[materials.m]\nkd = 0.5\n".to_owned(),
+            plane(ORIGIN, plane_normal, "m"),
+            sphere(center, radius, "m"),
+        ]
+        .concat(),
+    )
 }
 
 #[test]
@@ -241,62 +234,14 @@ fn the_centre_pixel_of_a_plane_lit_head_on_has_the_hand_worked_numbers() {
 fn a_plane_seen_from_behind_is_flipped_and_a_blocked_light_names_its_blocker() {
     // The plane faces −z, away from the eye: N_g·V < 0, so N is flipped to (0, 0, 1).
     // A sphere between the plane and the light blocks the centre pixel: s = 0.
-    let scene = parse(
-        r#"
-[render]
-width = 3
-height = 3
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[[lights]]
-type = "point"
-position = [0.0, 0.0, 5.0]
-[materials.m]
-kd = 0.5
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, -1.0]
-material = "m"
-[[objects]]
-type = "sphere"
-center = [5.0, 0.0, 2.5]
-radius = 0.2
-material = "m"
-"#,
-    );
+    let scene = plane_and_sphere(EYE, [0.0, 0.0, -1.0], [5.0, 0.0, 2.5], 0.2);
     let e = explain_pixel(&scene, 1, 1).unwrap();
     let hit = e.ray.hit.as_ref().unwrap();
     assert!(hit.flipped);
     assert_eq!(hit.n, [0.0, 0.0, 1.0]);
     assert_eq!(hit.lights[0].shadow.as_ref().unwrap().s, 1.0);
 
-    let blocked = parse(
-        r#"
-[render]
-width = 3
-height = 3
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[[lights]]
-type = "point"
-position = [0.0, 3.0, 5.0]
-[materials.m]
-kd = 0.5
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-material = "m"
-[[objects]]
-type = "sphere"
-center = [0.0, 1.5, 2.5]
-radius = 0.3
-material = "m"
-"#,
-    );
+    let blocked = plane_and_sphere([0.0, 3.0, 5.0], [0.0, 0.0, 1.0], [0.0, 1.5, 2.5], 0.3);
     let e = explain_pixel(&blocked, 1, 1).unwrap();
     let shadow = e.ray.hit.as_ref().unwrap().lights[0]
         .shadow
