@@ -35,6 +35,11 @@ fn facing(render_keys: &str, rest: &str) -> String {
     )
 }
 
+/// The `[ambient]` table with intensity `intensity` (a TOML scalar or triple).
+fn ambient(intensity: &str) -> String {
+    format!("[ambient]\nintensity = {intensity}")
+}
+
 /// The plane `z = 0` with normal `(0, 0, 1)` and material `m`.
 const FACING_PLANE: &str = r#"
 [[objects]]
@@ -86,7 +91,7 @@ fn assert_grey(image: &Framebuffer, x: u32, y: u32, linear: f64, encoded: u8) {
 fn ambient_reflectance_defaults_to_the_diffuse_coefficient() {
     // No lights: I = ka·Ia with ka = kd = (0.4, 0.8, 1.0) and Ia = 0.5 → (0.2, 0.4, 0.5).
     // 8-bit: floor(51.0 + 0.5) = 51, floor(102.0 + 0.5) = 102, floor(127.5 + 0.5) = 128.
-    let image = facing_plane("", "[ambient]\nintensity = 0.5", "kd = [0.4, 0.8, 1.0]");
+    let image = facing_plane("", &ambient("0.5"), "kd = [0.4, 0.8, 1.0]");
     assert_pixel(&image, 0, 0, [0.2, 0.4, 0.5], [51, 102, 128]);
 }
 
@@ -96,7 +101,7 @@ fn an_explicit_ka_replaces_kd_in_the_ambient_term() {
     // 8-bit: floor(102.0 + 0.5) = 102, floor(51.0 + 0.5) = 51, 0.
     let image = facing_plane(
         "",
-        "[ambient]\nintensity = [0.8, 0.8, 0.4]",
+        &ambient("[0.8, 0.8, 0.4]"),
         "kd = 0.9\nka = [0.5, 0.25, 0.0]",
     );
     assert_pixel(&image, 0, 0, [0.4, 0.2, 0.0], [102, 51, 0]);
@@ -113,11 +118,7 @@ fn no_ambient_table_means_no_ambient_light() {
 fn emission_is_added_whatever_the_lights() {
     // I = ke + ka·Ia = (0.2, 0.4, 0.0) + 0.2·1 = (0.4, 0.6, 0.2).
     // 8-bit: floor(102.0 + 0.5) = 102, floor(153.0 + 0.5) = 153, floor(51.0 + 0.5) = 51.
-    let image = facing_plane(
-        "",
-        "[ambient]\nintensity = 1.0",
-        "kd = 0.2\nke = [0.2, 0.4, 0.0]",
-    );
+    let image = facing_plane("", &ambient("1.0"), "kd = 0.2\nke = [0.2, 0.4, 0.0]");
     assert_pixel(&image, 0, 0, [0.4, 0.6, 0.2], [102, 153, 51]);
 }
 
@@ -742,7 +743,7 @@ fn linear_encoding_rounds_255_times_the_intensity() {
     // floor(127.5 + 0.5) = 128, floor(51.0 + 0.5) = 51, floor(0.255 + 0.5) = 0.
     let material = "kd = [0.5, 0.2, 0.001]";
     for render_keys in ["", "encoding = \"linear\""] {
-        let image = facing_plane(render_keys, "[ambient]\nintensity = 1.0", material);
+        let image = facing_plane(render_keys, &ambient("1.0"), material);
         assert_pixel(&image, 0, 0, [0.5, 0.2, 0.001], [128, 51, 0]);
     }
 }
@@ -755,7 +756,7 @@ fn srgb_encoding_applies_the_transfer_curve_first() {
     // The linear value is the same as with the linear encoding.
     let image = facing_plane(
         "encoding = \"srgb\"",
-        "[ambient]\nintensity = 1.0",
+        &ambient("1.0"),
         "kd = [0.5, 0.2, 0.001]",
     );
     assert_pixel(&image, 0, 0, [0.5, 0.2, 0.001], [188, 124, 3]);
@@ -893,7 +894,7 @@ fn with_several_samples_a_pixel_is_the_mean_of_its_rays() {
 #[test]
 fn with_several_samples_a_uniform_pixel_keeps_its_value() {
     // Every one of the 5 rays sees I = ka·Ia = 0.8·0.5 = 0.4; their mean is 0.4 (not 5·0.4).
-    let image = facing_plane("samples = 5", "[ambient]\nintensity = 0.5", "kd = 0.8");
+    let image = facing_plane("samples = 5", &ambient("0.5"), "kd = 0.8");
     assert_grey(&image, 0, 0, 0.4, 102);
 }
 
