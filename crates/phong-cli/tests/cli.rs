@@ -6,47 +6,15 @@
 //! Error locations are `line:column`, both 1-based, counted by hand from the scene text.
 
 use std::fs;
-use std::path::{Path, PathBuf};
+use std::path::Path;
 use std::time::Duration;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
-use tempfile::TempDir;
 
-/// A temporary folder with `scene.toml` and an empty `out/`.
-struct Workspace {
-    folder: TempDir,
-}
+mod common;
+use common::{Workspace, demo_scene};
 
 impl Workspace {
-    fn new(scene: &str) -> Self {
-        let folder = tempfile::tempdir().unwrap();
-        fs::write(folder.path().join("scene.toml"), scene).unwrap();
-        fs::create_dir(folder.path().join("out")).unwrap();
-        Self { folder }
-    }
-
-    fn path(&self, relative: &str) -> PathBuf {
-        self.folder.path().join(relative)
-    }
-
-    /// `phong ARGS…`, run in this folder.
-    fn phong(&self, args: &[&str]) -> Command {
-        let mut command = Command::new(env!("CARGO_BIN_EXE_phong"));
-        command.current_dir(self.folder.path()).args(args);
-        command
-    }
-
-    /// The names of everything in `out/`, temporary files included.
-    fn outputs(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(self.path("out"))
-            .unwrap()
-            .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-
     /// Renders `scene.toml` with `flags` to `out/image.png` and returns its pixels.
     fn render_png(&self, flags: &[&str]) -> Png {
         let mut args = vec!["render", "scene.toml", "-o", "out/image.png", "--quiet"];
@@ -90,6 +58,16 @@ const CAMERA: &str = "\
 [camera]
 position = [0.0, 0.0, 5.0]
 look_at = [0.0, 0.0, 0.0]
+";
+
+/// The plane `z = 0` facing the camera of [`CAMERA`], of material `m`: every ray of a small
+/// image meets it, the centre one at `p = 0` with `N = V = (0, 0, 1)`.
+const FACING_PLANE: &str = "\
+[[objects]]
+type = \"plane\"
+point = [0.0, 0.0, 0.0]
+normal = [0.0, 0.0, 1.0]
+material = \"m\"
 ";
 
 /// Asserts that both `phong render` and `phong check` refuse `scene` with exit status 2 and
@@ -446,27 +424,16 @@ fn render_without_a_scene_writes_the_built_in_scene_as_a_png() {
 }
 
 /// A 4×4 image of the facing plane (1×1 pixel values are the same everywhere on it).
-const FOUR_BY_FOUR: &str = "\
-[render]
-width = 4
-height = 4
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[ambient]
-intensity = 0.5
-[materials.m]
-kd = 0.4
-[[objects]]
-type = \"plane\"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-material = \"m\"
-";
+fn four_by_four() -> String {
+    format!(
+        "[render]\nwidth = 4\nheight = 4\n{CAMERA}[ambient]\nintensity = 0.5\n\
+         [materials.m]\nkd = 0.4\n{FACING_PLANE}"
+    )
+}
 
 #[test]
 fn width_and_height_flags_override_the_scene_file() {
-    let workspace = Workspace::new(FOUR_BY_FOUR);
+    let workspace = Workspace::new(&four_by_four());
     let image = workspace.render_png(&["--width", "7", "--height", "5"]);
     assert_eq!((image.width, image.height), (7, 5));
     // I = ka·Ia = 0.4·0.5 = 0.2 everywhere: floor(51.0 + 0.5) = 51.
@@ -478,35 +445,18 @@ fn width_and_height_flags_override_the_scene_file() {
 /// A 1×1 image from (0, 0, 5) of the plane z = 0 at p = 0, lit by a point light at (0, 3, 4)
 /// (L = (0, 0.6, 0.8), N·L = 0.8), with a sphere of radius 0.5 halfway to the light.
 /// Ia = 0.4, kd = 0.5: shadowed I = 0.2 → 51; lit I = 0.2 + 0.5·0.8 = 0.6 → 153.
-const SHADOWED: &str = "\
-[render]
-width = 1
-height = 1
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[ambient]
-intensity = 0.4
-[[lights]]
-type = \"point\"
-position = [0.0, 3.0, 4.0]
-[materials.m]
-kd = 0.5
-[[objects]]
-type = \"plane\"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-material = \"m\"
-[[objects]]
-type = \"sphere\"
-center = [0.0, 1.5, 2.0]
-radius = 0.5
-material = \"m\"
-";
+fn shadowed() -> String {
+    format!(
+        "[render]\nwidth = 1\nheight = 1\n{CAMERA}[ambient]\nintensity = 0.4\n\
+         [[lights]]\ntype = \"point\"\nposition = [0.0, 3.0, 4.0]\n[materials.m]\nkd = 0.5\n\
+         {FACING_PLANE}[[objects]]\ntype = \"sphere\"\ncenter = [0.0, 1.5, 2.0]\nradius = 0.5\n\
+         material = \"m\"\n"
+    )
+}
 
 #[test]
 fn no_shadows_flag_lights_a_shadowed_point() {
-    let workspace = Workspace::new(SHADOWED);
+    let workspace = Workspace::new(&shadowed());
     assert_eq!(workspace.render_png(&[]).pixel(0, 0), [51; 3]);
     assert_eq!(
         workspace.render_png(&["--no-shadows"]).pixel(0, 0),
@@ -522,9 +472,7 @@ fn specular_scene(model_line: &str) -> String {
     format!(
         "[render]\nwidth = 1\nheight = 1\n{model_line}\n{CAMERA}\
          [[lights]]\ntype = \"point\"\nposition = [0.0, 3.0, 4.0]\n\
-         [materials.m]\nkd = 0.0\nks = 0.5\nns = 2.0\n\
-         [[objects]]\ntype = \"plane\"\npoint = [0.0, 0.0, 0.0]\nnormal = [0.0, 0.0, 1.0]\n\
-         material = \"m\"\n"
+         [materials.m]\nkd = 0.0\nks = 0.5\nns = 2.0\n{FACING_PLANE}"
     )
 }
 
@@ -579,27 +527,16 @@ fn viewer_flag_chooses_the_v_of_the_specular_term() {
 }
 
 /// A 1×1 image of a surface glowing `ke = (1.5, 0.25, 0)`, brighter than 1 in red.
-const GLOWING: &str = "\
-[render]
-width = 1
-height = 1
-encoding = \"srgb\"
-[camera]
-position = [0.0, 0.0, 5.0]
-look_at = [0.0, 0.0, 0.0]
-[materials.m]
-kd = 0.0
-ke = [1.5, 0.25, 0.0]
-[[objects]]
-type = \"plane\"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 0.0, 1.0]
-material = \"m\"
-";
+fn glowing() -> String {
+    format!(
+        "[render]\nwidth = 1\nheight = 1\nencoding = \"srgb\"\n{CAMERA}\
+         [materials.m]\nkd = 0.0\nke = [1.5, 0.25, 0.0]\n{FACING_PLANE}"
+    )
+}
 
 #[test]
 fn a_pfm_output_holds_the_unclamped_linear_values() {
-    let workspace = Workspace::new(GLOWING);
+    let workspace = Workspace::new(&glowing());
     workspace
         .phong(&["render", "scene.toml", "-o", "out/image.pfm", "--quiet"])
         .assert()
@@ -618,7 +555,7 @@ fn a_pfm_output_holds_the_unclamped_linear_values() {
 
 #[test]
 fn an_exr_output_is_an_openexr_file() {
-    let workspace = Workspace::new(GLOWING);
+    let workspace = Workspace::new(&glowing());
     workspace
         .phong(&["render", "scene.toml", "-o", "out/image.exr", "--quiet"])
         .assert()
@@ -673,25 +610,10 @@ fn a_missing_output_folder_is_an_error_before_rendering() {
 
 #[test]
 fn thread_count_does_not_change_a_single_byte() {
-    let scene = r#"
-        [render]
-        width = 24
-        height = 16
-        samples = 3
-        [camera]
-        position = [0.0, 1.5, 6.0]
-        look_at = [0.0, 0.5, 0.0]
-        [ambient]
-        intensity = 0.15
-        [[lights]]
-        type = "point"
-        position = [4.0, 6.0, 5.0]
-        [[lights]]
-        type = "spot"
-        position = [0.0, 5.0, 0.0]
-        direction = [0.0, -1.0, 0.0]
-        cutoff = 25.0
-        exponent = 10.0
+    let scene = demo_scene(
+        "width = 24\nheight = 16\nsamples = 3",
+        0.15,
+        r#"
         [materials.plastic]
         kd = [0.7, 0.1, 0.1]
         ks = 0.5
@@ -699,18 +621,11 @@ fn thread_count_does_not_change_a_single_byte() {
         [materials.mirror]
         kd = 0.05
         kr = 0.8
-        [[objects]]
-        type = "sphere"
-        center = [0.0, 0.5, 0.0]
-        radius = 0.5
-        material = "plastic"
-        [[objects]]
-        type = "plane"
-        point = [0.0, 0.0, 0.0]
-        normal = [0.0, 1.0, 0.0]
-        material = "mirror"
-    "#;
-    let workspace = Workspace::new(scene);
+        "#,
+        "plastic",
+        "mirror",
+    );
+    let workspace = Workspace::new(&scene);
     for (threads, name) in [("1", "out/one.png"), ("2", "out/two.png")] {
         workspace
             .phong(&["render", "scene.toml", "-o", name, "--threads", threads])
@@ -779,7 +694,7 @@ fn render_help_mentions_every_flag() {
 
 #[test]
 fn quiet_prints_nothing() {
-    let workspace = Workspace::new(FOUR_BY_FOUR);
+    let workspace = Workspace::new(&four_by_four());
     workspace
         .phong(&["render", "scene.toml", "-o", "out/image.png", "--quiet"])
         .assert()
@@ -792,7 +707,7 @@ fn quiet_prints_nothing() {
 #[test]
 fn without_a_terminal_there_is_no_progress_bar_only_the_summary() {
     // assert_cmd connects stderr to a pipe, not a terminal.
-    let workspace = Workspace::new(FOUR_BY_FOUR);
+    let workspace = Workspace::new(&four_by_four());
     let assert = workspace
         .phong(&["render", "scene.toml", "-o", "out/image.png"])
         .assert()
@@ -824,7 +739,7 @@ fn an_interrupted_render_leaves_neither_the_image_nor_a_temporary_file() {
     ));
     fs::write(workspace.path("out/image.png"), b"the old image").unwrap();
     let child = std::process::Command::new(env!("CARGO_BIN_EXE_phong"))
-        .current_dir(workspace.folder.path())
+        .current_dir(workspace.root())
         .args(["render", "scene.toml", "-o", "out/image.png"])
         .stderr(std::process::Stdio::piped())
         .spawn()

@@ -6,50 +6,13 @@
 //! locations are `line:column`, both 1-based, counted by hand from the scene text.
 
 use std::fs;
-use std::path::PathBuf;
 
-use assert_cmd::Command;
 use predicates::prelude::*;
-use tempfile::TempDir;
 
-/// A temporary folder with `scene.toml`, the files a test adds, and an empty `out/`.
-struct Workspace {
-    folder: TempDir,
-}
+mod common;
+use common::Workspace;
 
 impl Workspace {
-    fn new(scene: &str) -> Self {
-        let folder = tempfile::tempdir().unwrap();
-        fs::write(folder.path().join("scene.toml"), scene).unwrap();
-        fs::create_dir(folder.path().join("out")).unwrap();
-        Self { folder }
-    }
-
-    fn path(&self, relative: &str) -> PathBuf {
-        self.folder.path().join(relative)
-    }
-
-    fn write(&self, relative: &str, bytes: &[u8]) {
-        fs::write(self.path(relative), bytes).unwrap();
-    }
-
-    /// `phong ARGS…`, run in this folder.
-    fn phong(&self, args: &[&str]) -> Command {
-        let mut command = Command::new(env!("CARGO_BIN_EXE_phong"));
-        command.current_dir(self.folder.path()).args(args);
-        command
-    }
-
-    /// The names of everything in `out/`, temporary files included.
-    fn outputs(&self) -> Vec<String> {
-        let mut names: Vec<String> = fs::read_dir(self.path("out"))
-            .unwrap()
-            .map(|entry| entry.unwrap().file_name().to_string_lossy().into_owned())
-            .collect();
-        names.sort();
-        names
-    }
-
     /// `phong render` with `flags` exits 2 with `error: MESSAGE…` on stderr and writes
     /// nothing; `phong check` with the same flags refuses the scene too.
     #[track_caller]

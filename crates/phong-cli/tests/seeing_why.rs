@@ -6,30 +6,14 @@ use std::path::{Path, PathBuf};
 use assert_cmd::Command;
 use predicates::prelude::*;
 
-const SCENE: &str = r#"
-[render]
-width = 32
-height = 24
-max_depth = 2
+mod common;
 
-[camera]
-position = [0.0, 1.5, 6.0]
-look_at = [0.0, 0.5, 0.0]
-
-[ambient]
-intensity = 0.2
-
-[[lights]]
-type = "point"
-position = [4.0, 6.0, 5.0]
-
-[[lights]]
-type = "spot"
-position = [0.0, 5.0, 0.0]
-direction = [0.0, -1.0, 0.0]
-cutoff = 25.0
-exponent = 10.0
-
+/// The demo scene, 32 × 24, with a red sphere and mirrors to depth 2.
+fn scene_text() -> String {
+    common::demo_scene(
+        "width = 32\nheight = 24\nmax_depth = 2",
+        0.2,
+        r#"
 [materials.red]
 kd = [0.6, 0.1, 0.1]
 ks = 0.4
@@ -40,19 +24,11 @@ kd = 0.05
 ks = 0.4
 ns = 200.0
 kr = 0.5
-
-[[objects]]
-type = "sphere"
-center = [0.0, 0.5, 0.0]
-radius = 0.5
-material = "red"
-
-[[objects]]
-type = "plane"
-point = [0.0, 0.0, 0.0]
-normal = [0.0, 1.0, 0.0]
-material = "mirror"
-"#;
+"#,
+        "red",
+        "mirror",
+    )
+}
 
 fn phong() -> Command {
     Command::cargo_bin("phong").unwrap()
@@ -98,7 +74,7 @@ fn read_pfm(path: &Path) -> (u32, u32, Vec<f32>) {
 #[test]
 fn explain_prints_the_computation_and_the_value_of_the_rendered_pixel() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     let image = folder.path().join("out.png");
     phong()
         .arg("render")
@@ -143,7 +119,7 @@ fn explain_prints_the_computation_and_the_value_of_the_rendered_pixel() {
 #[test]
 fn explain_refuses_a_pixel_outside_the_image_and_a_malformed_pixel() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     phong()
         .arg("explain")
         .arg(&scene)
@@ -163,7 +139,7 @@ fn explain_refuses_a_pixel_outside_the_image_and_a_malformed_pixel() {
 #[test]
 fn float_aovs_are_written_beside_the_image_and_add_up_exactly_to_it() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     let out = folder.path().join("out.pfm");
     phong()
         .arg("render")
@@ -200,7 +176,7 @@ fn float_aovs_are_written_beside_the_image_and_add_up_exactly_to_it() {
 #[test]
 fn png_aovs_have_the_image_size_and_the_image_is_the_plain_render() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     let plain = folder.path().join("plain.png");
     let out = folder.path().join("out.png");
     phong()
@@ -262,7 +238,7 @@ fn plot_lobe_writes_a_png_and_an_svg() {
 #[test]
 fn plot_row_writes_the_terms_of_one_row() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     let out = folder.path().join("row.png");
     phong()
         .args(["plot", "row"])
@@ -284,7 +260,7 @@ fn plot_row_writes_the_terms_of_one_row() {
 #[test]
 fn sweep_writes_a_sheet_with_one_cell_per_combination() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), SCENE);
+    let scene = scene_in(folder.path(), &scene_text());
     let out = folder.path().join("sheet.png");
     phong()
         .arg("sweep")
@@ -325,7 +301,10 @@ fn sweep_writes_a_sheet_with_one_cell_per_combination() {
 #[test]
 fn check_and_render_warn_once_about_pitfalls() {
     let folder = tempfile::tempdir().unwrap();
-    let scene = scene_in(folder.path(), &SCENE.replace("ns = 32.0", "ns = 0.0"));
+    let scene = scene_in(
+        folder.path(),
+        &scene_text().replace("ns = 32.0", "ns = 0.0"),
+    );
     phong()
         .arg("check")
         .arg(&scene)
@@ -348,7 +327,7 @@ fn check_and_render_warn_once_about_pitfalls() {
         1,
         "{stderr}"
     );
-    let clean = scene_in(folder.path(), SCENE);
+    let clean = scene_in(folder.path(), &scene_text());
     phong()
         .arg("check")
         .arg(&clean)
