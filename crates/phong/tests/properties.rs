@@ -17,6 +17,7 @@ use phong::shading::{
     SpecularModel, Viewer, blinn_phong_specular, lambert, phong_specular, reflect,
 };
 use proptest::prelude::*;
+use proptest::test_runner::TestCaseError;
 
 mod common;
 use common::render_scene;
@@ -289,6 +290,27 @@ fn above(n: Vec3, w: Vec3) -> Vec3 {
     }
 }
 
+/// With `l` turned to the side of `n`, `specular(N, L, V, ns)` is 1 at `V = reflect(L, N)`
+/// and between 0 and that peak at `v`.
+fn check_peak_at_the_mirror_image(
+    specular: fn(Vec3, Vec3, Vec3, f64) -> f64,
+    n: Vec3,
+    l: Vec3,
+    v: Vec3,
+    ns: f64,
+) -> Result<(), TestCaseError> {
+    let l = above(n, l);
+    prop_assume!(n.dot(l) > 1e-3);
+    let peak = specular(n, l, reflect(l, n), ns);
+    prop_assert!((peak - 1.0).abs() < 1e-9, "peak {peak}");
+    let elsewhere = specular(n, l, v, ns);
+    prop_assert!(
+        (0.0..=peak + 1e-9).contains(&elsewhere),
+        "{elsewhere} above {peak}"
+    );
+    Ok(())
+}
+
 proptest! {
     #[test]
     fn the_diffuse_factor_is_in_the_unit_interval_and_zero_behind(
@@ -311,12 +333,7 @@ proptest! {
         v in unit_vector(),
         ns in 0.0..500.0f64,
     ) {
-        let l = above(n, l);
-        prop_assume!(n.dot(l) > 1e-3);
-        let peak = phong_specular(n, l, reflect(l, n), ns);
-        prop_assert!((peak - 1.0).abs() < 1e-9, "peak {peak}");
-        let elsewhere = phong_specular(n, l, v, ns);
-        prop_assert!((0.0..=peak + 1e-9).contains(&elsewhere), "{elsewhere} above {peak}");
+        check_peak_at_the_mirror_image(phong_specular, n, l, v, ns)?;
     }
 
     #[test]
@@ -327,12 +344,7 @@ proptest! {
         ns in 0.0..500.0f64,
     ) {
         // V = reflect(L, N) makes L + V = 2(N·L)N, so H = N and N·H = 1.
-        let l = above(n, l);
-        prop_assume!(n.dot(l) > 1e-3);
-        let peak = blinn_phong_specular(n, l, reflect(l, n), ns);
-        prop_assert!((peak - 1.0).abs() < 1e-9, "peak {peak}");
-        let elsewhere = blinn_phong_specular(n, l, v, ns);
-        prop_assert!((0.0..=peak + 1e-9).contains(&elsewhere), "{elsewhere} above {peak}");
+        check_peak_at_the_mirror_image(blinn_phong_specular, n, l, v, ns)?;
     }
 
     #[test]
