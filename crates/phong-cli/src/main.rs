@@ -80,7 +80,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         .output
         .clone()
         .unwrap_or_else(|| default_output(args.scene.as_deref()));
-    output::check_output_path(&output)?;
+    let format = output::check_output_path(&output)?;
     let aovs = parse_aovs(&args.aov)?;
 
     let threads = args.threads.map_or(0, |n| n as usize);
@@ -110,6 +110,7 @@ fn run_render(args: &RenderArgs) -> Result<()> {
             RenderControl {
                 progress: Some(&on_row),
                 cancel: Some(&cancel),
+                eight_bit_only: format == output::ImageFormat::Png,
             },
         )
     });

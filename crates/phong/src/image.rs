@@ -26,6 +26,8 @@ pub struct Framebuffer {
     linear: Vec<[f32; 3]>,
     /// `floor(255·encode(clamp(I)) + 0.5)` per channel, row 0 at the top.
     encoded: Vec<u8>,
+    /// Whether `linear` holds the image (see [`Framebuffer::has_linear`]).
+    has_linear: bool,
 }
 
 /// Why an image could not be encoded.
@@ -40,6 +42,9 @@ pub enum EncodeError {
     /// Writing the bytes failed.
     #[error("{0}")]
     Io(#[from] io::Error),
+    /// A float format was asked of an image rendered without its linear values.
+    #[error("the image was rendered for a PNG only and has no linear values to write")]
+    NoLinearValues,
 }
 
 impl Framebuffer {
@@ -49,9 +54,24 @@ impl Framebuffer {
         Self {
             width,
             height,
+            // Zeroed allocations: the pages are mapped on first write, and a buffer that is
+            // never written (see `drop_linear`) costs no memory.
             linear: vec![[0.0; 3]; pixels],
             encoded: vec![0; pixels * 3],
+            has_linear: true,
         }
+    }
+
+    /// Whether the image has its linear values. A render for a PNG alone keeps only the
+    /// 8-bit ones (see [`crate::render::RenderControl::eight_bit_only`]); then
+    /// [`Framebuffer::linear`] reads 0 everywhere, and PFM and EXR cannot be written.
+    pub fn has_linear(&self) -> bool {
+        self.has_linear
+    }
+
+    /// Marks the linear values as not kept: the renderer will not write them.
+    pub(crate) fn drop_linear(&mut self) {
+        self.has_linear = false;
     }
 
     /// Width in pixels.
@@ -137,6 +157,9 @@ impl Framebuffer {
     /// # Errors
     /// When the writer fails.
     pub fn write_pfm(&self, mut out: impl Write) -> Result<(), EncodeError> {
+        if !self.has_linear {
+            return Err(EncodeError::NoLinearValues);
+        }
         write!(out, "PF\n{} {}\n-1.0\n", self.width, self.height)?;
         let mut row_bytes = Vec::with_capacity(self.width as usize * 12);
         for y in (0..self.height).rev() {
@@ -156,6 +179,9 @@ impl Framebuffer {
     /// # Errors
     /// When the encoder or the writer fails.
     pub fn write_exr(&self, mut out: impl Write) -> Result<(), EncodeError> {
+        if !self.has_linear {
+            return Err(EncodeError::NoLinearValues);
+        }
         use exr::prelude::{Image, SpecificChannels, Vec2, WritableImage};
         let channels = SpecificChannels::rgb(|Vec2(x, y): Vec2<usize>| {
             let [r, g, b] = self.linear(x as u32, y as u32);

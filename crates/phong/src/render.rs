@@ -57,6 +57,10 @@ pub struct RenderControl<'a> {
     /// When it becomes true, the remaining bands are skipped and the render returns
     /// [`Cancelled`].
     pub cancel: Option<&'a AtomicBool>,
+    /// Keep only the 8-bit values (all a PNG needs): the linear `f32` buffer is left
+    /// unwritten, and [`Framebuffer::has_linear`] is false. Its pages are then never touched:
+    /// at 1080p that is 25 MB less memory and some 6,000 page faults fewer.
+    pub eight_bit_only: bool,
 }
 
 /// Renders the scene with its own settings.
@@ -73,6 +77,10 @@ pub fn render(
     let (width, height) = (settings.width, settings.height);
     let side = tile_side(settings.samples);
     let mut framebuffer = Framebuffer::new(width, height);
+    let keep_linear = !control.eight_bit_only;
+    if !keep_linear {
+        framebuffer.drop_linear();
+    }
     let rows_done = AtomicU64::new(0);
     let render_band = |band: u32, linear: &mut [[f32; 3]], encoded: &mut [u8]| {
         if control
@@ -94,7 +102,9 @@ pub fn render(
             };
             render_tile(scene, &tile, &mut scratch, &mut stats, |x, y, color| {
                 let i = ((y - y0) * width + x) as usize;
-                linear[i] = crate::image::linear_f32(color);
+                if keep_linear {
+                    linear[i] = crate::image::linear_f32(color);
+                }
                 encoded[3 * i..3 * i + 3].copy_from_slice(&settings.encoding.encode_color(color));
             });
         }

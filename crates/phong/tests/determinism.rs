@@ -102,3 +102,30 @@ fn many_threads_give_the_same_image_as_one() {
     // More threads than rows of work per thread: every row may land on another thread.
     assert_bit_identical(&render_on(1, 5), &render_on(7, 5));
 }
+
+#[test]
+fn a_render_for_a_png_alone_has_the_same_eight_bit_values() {
+    // `eight_bit_only` skips the linear buffer; the 8-bit values must not change, and the
+    // image must say it has no linear values rather than hand out zeros as if it had.
+    let scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
+    let control = RenderControl {
+        eight_bit_only: true,
+        ..RenderControl::default()
+    };
+    let (png_only, _) = render(&scene, control).unwrap();
+    let full = render_on(2, 1);
+    assert_eq!(png_only.encoded_bytes(), full.encoded_bytes());
+    assert!(full.has_linear());
+    assert!(!png_only.has_linear());
+    assert!(png_only.write_pfm(Vec::new()).is_err());
+    assert!(
+        png_only
+            .write_exr(std::io::Cursor::new(Vec::new()))
+            .is_err()
+    );
+    let mut png = Vec::new();
+    png_only.write_png(&mut png).unwrap();
+    let mut same = Vec::new();
+    full.write_png(&mut same).unwrap();
+    assert_eq!(png, same);
+}
