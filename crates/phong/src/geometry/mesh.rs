@@ -496,7 +496,6 @@ fn validate(data: &MeshData) -> Result<(), MeshBuildError> {
     Ok(())
 }
 
-/// A triangle with a repeated corner or zero area.
 /// For each triangle, whether it is kept: not [degenerate](is_degenerate). In parallel with
 /// the `parallel` feature (on the dragon this pass took 8 % of the scene's load).
 fn kept_triangles(data: &MeshData) -> Vec<bool> {
@@ -533,6 +532,7 @@ fn transform_positions(positions: &mut [[f32; 3]], transform: impl Fn(Vec3) -> V
     }
 }
 
+/// A triangle with a repeated corner or zero area.
 fn is_degenerate(data: &MeshData, t: usize) -> bool {
     let [i0, i1, i2] = data.position_indices[t];
     if i0 == i1 || i1 == i2 || i0 == i2 {
