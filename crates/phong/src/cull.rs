@@ -217,6 +217,42 @@ mod tests {
     }
 
     #[test]
+    fn the_patch_spheres_of_a_mesh_hold_every_triangle_and_hug_it() {
+        use crate::geometry::{MeshShading, Transform, mesh::icosphere};
+        // A unit icosphere of 1280 triangles, stretched to 4 × 1 × 1 and moved to x = 10.
+        let transform = Transform {
+            scale: Vec3::new(4.0, 1.0, 1.0),
+            translate: Vec3::new(10.0, 0.0, 0.0),
+            ..Transform::default()
+        };
+        let (mesh, _) =
+            Mesh::build(&icosphere(3), &transform, MeshShading::Flat, |_| 0, false).unwrap();
+        let parts = BoundingSphere::around_parts_of(&mesh, 64);
+        // 1280 triangles in runs of ⌈1280 / 64⌉ = 20: exactly 64 parts.
+        assert_eq!(parts.len(), 64);
+        // Run k holds triangles 20k … 20k + 19; every corner lies in its run's sphere (and so
+        // does the whole triangle, the sphere being convex).
+        for t in 0..mesh.triangle_count() {
+            let part = &parts[t / 20];
+            for corner in mesh.corners(t) {
+                assert!(
+                    (corner - part.center).length() <= part.radius,
+                    "triangle {t}"
+                );
+            }
+        }
+        // One sphere around the 8 × 2 × 2 box has the radius √(16 + 1 + 1) ≈ 4.24; a patch
+        // of 20 neighbouring triangles (in BVH order) is far smaller.
+        let whole = BoundingSphere::around(&mesh.bounds());
+        assert!((whole.radius - 18f64.sqrt()).abs() < 1e-6);
+        assert!(parts.iter().all(|part| part.radius < 0.5 * whole.radius));
+        // Fewer triangles than parts: one sphere per triangle.
+        let (small, _) =
+            Mesh::build(&icosphere(0), &transform, MeshShading::Flat, |_| 0, false).unwrap();
+        assert_eq!(BoundingSphere::around_parts_of(&small, 64).len(), 20);
+    }
+
+    #[test]
     fn a_tile_keeps_the_sphere_it_looks_at_and_drops_one_beside_it() {
         // fov 90°, 100×100 image: the left half of the image sees x < 0 at z = −1.
         let camera = camera(Projection::Perspective {
