@@ -9,18 +9,13 @@ use phong::geometry::{Plane, Shape, Transform};
 use phong::light::{Attenuation, Light, PointLight};
 use phong::material::Material;
 use phong::math::Vec3;
-use phong::render::{RenderControl, RenderStats, render, trace};
+use phong::render::{RenderStats, trace};
 use phong::scene::{NamedMaterial, Object, RenderSettings, Scene};
 use proptest::prelude::*;
 
-fn point_in(half_size: f64) -> impl Strategy<Value = Vec3> {
-    (
-        -half_size..half_size,
-        -half_size..half_size,
-        -half_size..half_size,
-    )
-        .prop_map(|(x, y, z)| Vec3::new(x, y, z))
-}
+mod common;
+use common::render_scene;
+use common::strategies::point_in;
 
 /// An icosphere of 320 triangles (so that culling cuts it into many small patches) moved to
 /// `center`, stretched by `scale` per axis and turned by `rotate` degrees.
@@ -105,7 +100,7 @@ proptest! {
             material: 0,
         });
         let scene = scene_of(objects, lights, width, height);
-        let (image, _) = render(&scene, RenderControl::default()).expect("not cancelled");
+        let image = render_scene(&scene);
         let mut stats = RenderStats::default();
         for y in 0..height {
             for x in 0..width {
