@@ -597,9 +597,7 @@ impl ChunkParser<'_> {
         }
         let plain = corners.len() >= 3;
         if plain {
-            for k in 1..corners.len() - 1 {
-                self.triangle([corners[0], corners[k], corners[k + 1]]);
-            }
+            self.fan(&corners);
         }
         self.corners = corners;
         plain
@@ -699,11 +697,16 @@ impl ChunkParser<'_> {
                 ),
             ));
         }
+        self.fan(&corners);
+        self.corners = corners;
+        Ok(())
+    }
+
+    /// A polygon of three or more corners as a fan of triangles from its first corner.
+    fn fan(&mut self, corners: &[Corner]) {
         for k in 1..corners.len() - 1 {
             self.triangle([corners[0], corners[k], corners[k + 1]]);
         }
-        self.corners = corners;
-        Ok(())
     }
 
     fn triangle(&mut self, corners: [Corner; 3]) {
