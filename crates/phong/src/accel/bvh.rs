@@ -8,7 +8,7 @@
 //! splits are collapsed into nodes of four children as they are made (no binary tree is
 //! stored), and large subtrees are built in parallel, each into a piece of its own that is
 //! joined to the others at the end. A node's four boxes are stored axis by axis
-//! (`min[axis][child]`), so that one ray is tested against the four boxes together in
+//! (`slabs[side][axis][child]`), so that one ray is tested against the four boxes together in
 //! straight-line `f32` code the compiler vectorises.
 //!
 //! The far end of each slab test is widened by a few ulps (Ize, "Robust BVH Ray Traversal",
@@ -115,12 +115,13 @@ impl Bounds32 {
     }
 }
 
-/// A node of four children, boxes stored axis by axis: `min[axis][child]`.
+/// A node of four children, boxes stored axis by axis: `slabs[0][axis][child]` is the
+/// lower bound, `slabs[1][axis][child]` the upper one (indexed by side, so that a ray picks
+/// its near and far sides by index instead of by a branch per axis).
 #[derive(Clone, Copy, Debug, PartialEq)]
 #[repr(C, align(64))]
 struct Node {
-    min: [Vec4; 3],
-    max: [Vec4; 3],
+    slabs: [[Vec4; 3]; 2],
     /// Inner child: its node index. Leaf child: its first primitive. Unused: `EMPTY_SLOT`.
     child: [u32; 4],
     /// Leaf child: its number of primitives (> 0). Inner or unused: 0.
@@ -130,8 +131,7 @@ struct Node {
 impl Node {
     /// No children: empty boxes, which every ray misses.
     const EMPTY: Self = Self {
-        min: [Vec4::INFINITY; 3],
-        max: [Vec4::NEG_INFINITY; 3],
+        slabs: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]],
         child: [EMPTY_SLOT; 4],
         count: [0; 4],
     };
@@ -171,11 +171,10 @@ impl BvhRay {
         let mut near = Vec4::splat(t_min);
         let mut far = Vec4::splat(t_max);
         for axis in 0..3 {
-            let (low, high) = if self.negative[axis] {
-                (node.max[axis], node.min[axis])
-            } else {
-                (node.min[axis], node.max[axis])
-            };
+            // A ray going down an axis meets the upper side first.
+            let near_side = usize::from(self.negative[axis]);
+            let far_side = usize::from(!self.negative[axis]);
+            let (low, high) = (node.slabs[near_side][axis], node.slabs[far_side][axis]);
             let origin = Vec4::splat(self.origin[axis]);
             let inverse = Vec4::splat(self.inverse_direction[axis]);
             let t_low = (low - origin) * inverse;
@@ -432,14 +431,22 @@ impl Bvh {
             } else {
                 let node = &self.nodes[visit.child as usize];
                 let (_, mut hit) = bvh_ray.enter(node, t_min, t_max);
-                while hit != 0 {
-                    let child = hit.trailing_zeros() as usize;
+                let slot = |child: usize| Visit {
+                    child: node.child[child],
+                    count: node.count[child],
+                    near: 0.0,
+                };
+                if hit != 0 {
+                    // The first child met is visited next without going through the stack:
+                    // a shadow ray meets one child of most nodes it visits.
+                    let first = hit.trailing_zeros() as usize;
                     hit &= hit - 1;
-                    stack.push(Visit {
-                        child: node.child[child],
-                        count: node.count[child],
-                        near: 0.0,
-                    });
+                    while hit != 0 {
+                        stack.push(slot(hit.trailing_zeros() as usize));
+                        hit &= hit - 1;
+                    }
+                    visit = slot(first);
+                    continue;
                 }
             }
             match stack.pop() {
@@ -908,8 +915,8 @@ impl Builder {
         let mut node = Node::EMPTY;
         for (slot, child) in children[..len].iter().enumerate() {
             for axis in 0..3 {
-                node.min[axis][slot] = child.task.bounds.min[axis];
-                node.max[axis][slot] = child.task.bounds.max[axis];
+                node.slabs[0][axis][slot] = child.task.bounds.min[axis];
+                node.slabs[1][axis][slot] = child.task.bounds.max[axis];
             }
             if child.split.is_none() {
                 node.child[slot] = child.task.first as u32;
