@@ -13,8 +13,48 @@ use crate::math::{Interval, Ray, Vec3};
 #[derive(Clone, Copy, Debug)]
 pub struct ShearedRay {
     origin: Vec3,
-    axes: [usize; 3],
+    axes: Axes,
     shear: Vec3,
+}
+
+/// The permutation `(kx, ky, kz)` of a sheared ray. There are six, each with its own
+/// monomorphised copy of the test, so that picking a corner's coordinates is a register
+/// move: indexing a vector by an axis known only at run time compiles to a chain of
+/// compares and branches per coordinate (half of the test's instructions).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+enum Axes {
+    Yzx,
+    Zyx,
+    Zxy,
+    Xzy,
+    Xyz,
+    Yxz,
+}
+
+impl Axes {
+    /// `kz` is the axis along which the direction is largest; `kx`, `ky` the next two in
+    /// cyclic order, swapped when `d[kz] < 0` to keep the winding.
+    fn of(kz: usize, swapped: bool) -> Self {
+        match (kz, swapped) {
+            (0, false) => Self::Yzx,
+            (0, true) => Self::Zyx,
+            (1, false) => Self::Zxy,
+            (1, true) => Self::Xzy,
+            (2, false) => Self::Xyz,
+            _ => Self::Yxz,
+        }
+    }
+
+    fn indices(self) -> [usize; 3] {
+        match self {
+            Self::Yzx => [1, 2, 0],
+            Self::Zyx => [2, 1, 0],
+            Self::Zxy => [2, 0, 1],
+            Self::Xzy => [0, 2, 1],
+            Self::Xyz => [0, 1, 2],
+            Self::Yxz => [1, 0, 2],
+        }
+    }
 }
 
 impl ShearedRay {
@@ -23,14 +63,11 @@ impl ShearedRay {
     pub fn new(ray: &Ray) -> Self {
         let d = ray.direction;
         let kz = d.abs().max_position();
-        let mut kx = (kz + 1) % 3;
-        let mut ky = (kx + 1) % 3;
-        if d[kz] < 0.0 {
-            std::mem::swap(&mut kx, &mut ky);
-        }
+        let axes = Axes::of(kz, d[kz] < 0.0);
+        let [kx, ky, _] = axes.indices();
         Self {
             origin: ray.origin,
-            axes: [kx, ky, kz],
+            axes,
             shear: Vec3::new(d[kx] / d[kz], d[ky] / d[kz], 1.0 / d[kz]),
         }
     }
@@ -55,14 +92,31 @@ pub fn intersect_triangle(
     p2: Vec3,
     interval: Interval,
 ) -> Option<TriangleHit> {
-    let [kx, ky, kz] = ray.axes;
+    let corners = [p0, p1, p2];
+    match ray.axes {
+        Axes::Yzx => intersect_in_frame::<1, 2, 0>(ray, corners, interval),
+        Axes::Zyx => intersect_in_frame::<2, 1, 0>(ray, corners, interval),
+        Axes::Zxy => intersect_in_frame::<2, 0, 1>(ray, corners, interval),
+        Axes::Xzy => intersect_in_frame::<0, 2, 1>(ray, corners, interval),
+        Axes::Xyz => intersect_in_frame::<0, 1, 2>(ray, corners, interval),
+        Axes::Yxz => intersect_in_frame::<1, 0, 2>(ray, corners, interval),
+    }
+}
+
+/// [`intersect_triangle`] for the ray's permutation `(KX, KY, KZ)`.
+#[inline(always)]
+fn intersect_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
+    ray: &ShearedRay,
+    [p0, p1, p2]: [Vec3; 3],
+    interval: Interval,
+) -> Option<TriangleHit> {
     let a = p0 - ray.origin;
     let b = p1 - ray.origin;
     let c = p2 - ray.origin;
     // Shear and scale the corners into the ray's frame.
-    let (ax, ay) = (a[kx] - ray.shear.x * a[kz], a[ky] - ray.shear.y * a[kz]);
-    let (bx, by) = (b[kx] - ray.shear.x * b[kz], b[ky] - ray.shear.y * b[kz]);
-    let (cx, cy) = (c[kx] - ray.shear.x * c[kz], c[ky] - ray.shear.y * c[kz]);
+    let (ax, ay) = (a[KX] - ray.shear.x * a[KZ], a[KY] - ray.shear.y * a[KZ]);
+    let (bx, by) = (b[KX] - ray.shear.x * b[KZ], b[KY] - ray.shear.y * b[KZ]);
+    let (cx, cy) = (c[KX] - ray.shear.x * c[KZ], c[KY] - ray.shear.y * c[KZ]);
     // Scaled barycentric coordinates: edge functions of the three edges. Opposite signs
     // of `u` and `v` already mean a miss (most tests miss), so `w` waits for that check.
     let u = cx * by - cy * bx;
@@ -79,9 +133,9 @@ pub fn intersect_triangle(
         return None;
     }
     let (az, bz, cz) = (
-        ray.shear.z * a[kz],
-        ray.shear.z * b[kz],
-        ray.shear.z * c[kz],
+        ray.shear.z * a[KZ],
+        ray.shear.z * b[KZ],
+        ray.shear.z * c[KZ],
     );
     let t = (u * az + v * bz + w * cz) / determinant;
     if !interval.surrounds(t) {
@@ -145,6 +199,40 @@ mod tests {
                 first.is_some() || second.is_some(),
                 "slipped through at s = {s}"
             );
+        }
+    }
+
+    #[test]
+    fn each_permutation_keeps_the_largest_axis_last_and_the_winding() {
+        // kz is last; (kx, ky) follow kz cyclically, swapped when d[kz] < 0.
+        for (kz, swapped, want) in [
+            (0, false, [1, 2, 0]),
+            (0, true, [2, 1, 0]),
+            (1, false, [2, 0, 1]),
+            (1, true, [0, 2, 1]),
+            (2, false, [0, 1, 2]),
+            (2, true, [1, 0, 2]),
+        ] {
+            assert_eq!(Axes::of(kz, swapped).indices(), want);
+        }
+    }
+
+    #[test]
+    fn rays_along_every_axis_and_sign_hit_a_triangle_across_them() {
+        // A triangle in the plane x + y + z = 1 around (1/3, 1/3, 1/3): rays from far out on
+        // each axis, each sign, aimed at its centroid, hit it at the same point.
+        let (p0, p1, p2) = (Vec3::X, Vec3::Y, Vec3::Z);
+        let centroid = Vec3::splat(1.0 / 3.0);
+        for axis in [Vec3::X, Vec3::Y, Vec3::Z] {
+            for sign in [1.0, -1.0] {
+                let origin = centroid + sign * 10.0 * axis + 0.01 * Vec3::new(1.0, 2.0, 3.0);
+                let ray = Ray::new(origin, (centroid - origin).normalize());
+                let hit =
+                    intersect_triangle(&ShearedRay::new(&ray), p0, p1, p2, Interval::POSITIVE)
+                        .expect("hits");
+                let point = ray.at(hit.t);
+                assert!((point - centroid).length() < 1e-12, "{point} for {origin}");
+            }
         }
     }
 
