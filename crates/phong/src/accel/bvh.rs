@@ -14,6 +14,7 @@
 //! The far end of each slab test is widened by a few ulps (Ize, "Robust BVH Ray Traversal",
 //! JCGT 2013), so that no ray that meets a primitive can miss the boxes around it.
 
+use arrayvec::ArrayVec;
 use glam::{Vec3A, Vec4};
 
 use crate::math::{Aabb, Interval, Ray};
@@ -199,12 +200,11 @@ struct Visit {
 }
 
 /// The traversal stack: a fixed array for the usual depths, a vector beyond (never needed by
-/// trees of ordinary depth, but a deep tree must not lose hits). The fixed part is zeroed for
-/// every ray, so it is kept small (24 entries, 288 bytes; deeper traversals spill, correctly);
-/// 48 cost 6 % of a "spheres" render in `memset` alone.
+/// trees of ordinary depth, but a deep tree must not lose hits). The fixed part is an
+/// `ArrayVec`, which leaves its slots uninitialised until they are pushed: zeroing a plain
+/// array for every ray was a `memset` call per traversal (3 % of a bunny render).
 struct Stack {
-    fixed: [Visit; 24],
-    len: usize,
+    fixed: ArrayVec<Visit, 24>,
     spill: Vec<Visit>,
 }
 
@@ -212,33 +212,22 @@ impl Stack {
     #[inline(always)]
     fn new() -> Self {
         Self {
-            fixed: [Visit::default(); 24],
-            len: 0,
+            fixed: ArrayVec::new(),
             spill: Vec::new(),
         }
     }
 
     #[inline(always)]
     fn push(&mut self, visit: Visit) {
-        if self.len < self.fixed.len() {
-            self.fixed[self.len] = visit;
-        } else {
-            self.spill.push(visit);
+        if let Err(full) = self.fixed.try_push(visit) {
+            self.spill.push(full.element());
         }
-        self.len += 1;
     }
 
     #[inline(always)]
     fn pop(&mut self) -> Option<Visit> {
-        if self.len == 0 {
-            return None;
-        }
-        self.len -= 1;
-        if self.len < self.fixed.len() {
-            Some(self.fixed[self.len])
-        } else {
-            self.spill.pop()
-        }
+        // Spilled visits were pushed last, so they are popped first.
+        self.spill.pop().or_else(|| self.fixed.pop())
     }
 }
 
