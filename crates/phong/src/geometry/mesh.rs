@@ -5,7 +5,9 @@
 use crate::accel::{Bounds32, Bvh};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
-use crate::geometry::triangle::{ShearedRay, TriangleHit, intersect_triangle};
+use crate::geometry::triangle::{
+    ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
+};
 use crate::math::{Aabb, Interval, Ray, Vec3};
 use crate::mesh::{MeshData, NO_INDEX};
 
@@ -272,24 +274,65 @@ impl Mesh {
     /// The closest triangle `ray` meets with `t` in `interval`: its index and hit.
     #[inline]
     pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<(usize, TriangleHit)> {
-        let sheared = ShearedRay::new(ray);
-        let mut closest = None;
-        self.bvh.closest_hit(ray, interval, |t, range| {
-            let [p0, p1, p2] = self.corners(t);
-            let hit = intersect_triangle(&sheared, p0, p1, p2, range)?;
-            closest = Some((t, hit));
-            Some(hit.t)
-        });
-        closest
+        // The traversal, compiled once per axis permutation of the ray's triangle test.
+        struct Closest<'a> {
+            mesh: &'a Mesh,
+            ray: &'a Ray,
+            interval: Interval,
+        }
+        impl WithTriangleTest for Closest<'_> {
+            type Output = Option<(usize, TriangleHit)>;
+            #[inline(always)]
+            fn run(self, test: impl TriangleTest) -> Self::Output {
+                let Closest {
+                    mesh,
+                    ray,
+                    interval,
+                } = self;
+                let mut closest = None;
+                mesh.bvh.closest_hit(ray, interval, |t, range| {
+                    let [p0, p1, p2] = mesh.corners(t);
+                    let hit = test.intersect(p0, p1, p2, range)?;
+                    closest = Some((t, hit));
+                    Some(hit.t)
+                });
+                closest
+            }
+        }
+        ShearedRay::new(ray).with_test(Closest {
+            mesh: self,
+            ray,
+            interval,
+        })
     }
 
     /// Whether any triangle meets `ray` with `t` in `interval`.
     #[inline]
     pub fn occludes(&self, ray: &Ray, interval: Interval) -> bool {
-        let sheared = ShearedRay::new(ray);
-        self.bvh.any_hit(ray, interval, |t, range| {
-            let [p0, p1, p2] = self.corners(t);
-            intersect_triangle(&sheared, p0, p1, p2, range).is_some()
+        struct Any<'a> {
+            mesh: &'a Mesh,
+            ray: &'a Ray,
+            interval: Interval,
+        }
+        impl WithTriangleTest for Any<'_> {
+            type Output = bool;
+            #[inline(always)]
+            fn run(self, test: impl TriangleTest) -> bool {
+                let Any {
+                    mesh,
+                    ray,
+                    interval,
+                } = self;
+                mesh.bvh.any_hit(ray, interval, |t, range| {
+                    let [p0, p1, p2] = mesh.corners(t);
+                    test.intersect(p0, p1, p2, range).is_some()
+                })
+            }
+        }
+        ShearedRay::new(ray).with_test(Any {
+            mesh: self,
+            ray,
+            interval,
         })
     }
 

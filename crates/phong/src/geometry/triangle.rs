@@ -92,14 +92,64 @@ pub fn intersect_triangle(
     p2: Vec3,
     interval: Interval,
 ) -> Option<TriangleHit> {
-    let corners = [p0, p1, p2];
-    match ray.axes {
-        Axes::Yzx => intersect_in_frame::<1, 2, 0>(ray, corners, interval),
-        Axes::Zyx => intersect_in_frame::<2, 1, 0>(ray, corners, interval),
-        Axes::Zxy => intersect_in_frame::<2, 0, 1>(ray, corners, interval),
-        Axes::Xzy => intersect_in_frame::<0, 2, 1>(ray, corners, interval),
-        Axes::Xyz => intersect_in_frame::<0, 1, 2>(ray, corners, interval),
-        Axes::Yxz => intersect_in_frame::<1, 0, 2>(ray, corners, interval),
+    struct One {
+        corners: [Vec3; 3],
+        interval: Interval,
+    }
+    impl WithTriangleTest for One {
+        type Output = Option<TriangleHit>;
+        fn run(self, test: impl TriangleTest) -> Self::Output {
+            let [p0, p1, p2] = self.corners;
+            test.intersect(p0, p1, p2, self.interval)
+        }
+    }
+    ray.with_test(One {
+        corners: [p0, p1, p2],
+        interval,
+    })
+}
+
+/// The watertight test of one prepared ray, against any triangle.
+pub trait TriangleTest: Copy {
+    /// [`intersect_triangle`] with this test's ray.
+    fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, interval: Interval) -> Option<TriangleHit>;
+}
+
+/// Work that tests one ray against many triangles (a BVH traversal), written once for any
+/// [`TriangleTest`] and run by [`ShearedRay::with_test`] with the test of the ray's axis
+/// permutation, so that the whole traversal is compiled for each permutation with the test
+/// inlined into it.
+pub trait WithTriangleTest {
+    /// What the work gives.
+    type Output;
+    /// Does the work with `test`.
+    fn run(self, test: impl TriangleTest) -> Self::Output;
+}
+
+/// A [`ShearedRay`] whose permutation `(KX, KY, KZ)` is known when compiling.
+#[derive(Clone, Copy, Debug)]
+struct InFrame<const KX: usize, const KY: usize, const KZ: usize>(ShearedRay);
+
+impl<const KX: usize, const KY: usize, const KZ: usize> TriangleTest for InFrame<KX, KY, KZ> {
+    #[inline(always)]
+    fn intersect(&self, p0: Vec3, p1: Vec3, p2: Vec3, interval: Interval) -> Option<TriangleHit> {
+        intersect_in_frame::<KX, KY, KZ>(&self.0, [p0, p1, p2], interval)
+    }
+}
+
+impl ShearedRay {
+    /// Runs `work` with the triangle test of this ray's permutation (one branch per ray,
+    /// none per triangle).
+    #[inline]
+    pub fn with_test<W: WithTriangleTest>(&self, work: W) -> W::Output {
+        match self.axes {
+            Axes::Yzx => work.run(InFrame::<1, 2, 0>(*self)),
+            Axes::Zyx => work.run(InFrame::<2, 1, 0>(*self)),
+            Axes::Zxy => work.run(InFrame::<2, 0, 1>(*self)),
+            Axes::Xzy => work.run(InFrame::<0, 2, 1>(*self)),
+            Axes::Xyz => work.run(InFrame::<0, 1, 2>(*self)),
+            Axes::Yxz => work.run(InFrame::<1, 0, 2>(*self)),
+        }
     }
 }
 
