@@ -881,10 +881,12 @@ impl Builder {
         piece.nodes.push(Node::EMPTY);
         piece.placed.push(0);
         let base = part.task.first;
-        let mut children = [*part; 4];
-        let mut len = 1;
-        while len < 4 {
-            let widest = (0..len)
+        // Parts are large (their split holds both sides' bins): they are moved as little as
+        // possible (copying them was 6 % of the dragon's build).
+        let mut children: ArrayVec<Part, 4> = ArrayVec::new();
+        children.push(*part);
+        while !children.is_full() {
+            let widest = (0..children.len())
                 .filter(|&i| children[i].split.is_some())
                 .max_by(|&a, &b| {
                     children[a]
@@ -894,13 +896,13 @@ impl Builder {
                         .total_cmp(&children[b].task.bounds.half_area())
                 });
             let Some(i) = widest else { break };
-            let opened = children[i];
+            let opened = &children[i];
             let start = opened.task.first - base;
-            let (left, right) = self.open(&mut items[start..start + opened.count], &opened);
+            let (left, right) = self.open(&mut items[start..start + opened.count], opened);
             children[i] = left;
-            children[len] = right;
-            len += 1;
+            children.push(right);
         }
+        let len = children.len();
         let mut node = Node::EMPTY;
         for (slot, child) in children[..len].iter().enumerate() {
             for axis in 0..3 {
