@@ -363,7 +363,11 @@ impl Mesh {
     /// The unit normals at the three corners of triangle `t` (the face normal where a corner's
     /// normal is zero, or for flat shading).
     pub fn corner_normals(&self, t: usize) -> [Vec3; 3] {
-        let face = self.face_normal(t);
+        self.corner_normals_or(t, self.face_normal(t))
+    }
+
+    /// [`Mesh::corner_normals`] with the face normal `face` already known.
+    fn corner_normals_or(&self, t: usize, face: Vec3) -> [Vec3; 3] {
         if self.normals.is_empty() {
             return [face; 3];
         }
@@ -383,7 +387,7 @@ impl Mesh {
         let shading_normal = match self.shading {
             MeshShading::Flat => face_normal,
             MeshShading::Gouraud | MeshShading::Phong => {
-                let [n0, n1, n2] = self.corner_normals(t);
+                let [n0, n1, n2] = self.corner_normals_or(t, face_normal);
                 (b[0] * n0 + b[1] * n1 + b[2] * n2)
                     .try_normalize()
                     .unwrap_or(face_normal)
