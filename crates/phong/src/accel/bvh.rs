@@ -144,20 +144,29 @@ pub struct Bvh {
     nodes: Vec<Node>,
 }
 
-/// A ray prepared for box tests: `f32` origin and reciprocal direction.
+/// A ray prepared for box tests: `f32` origin and reciprocal direction, the latter also
+/// widened for the far sides.
 #[derive(Clone, Copy, Debug)]
 struct BvhRay {
     origin: [f32; 3],
     inverse_direction: [f32; 3],
+    widened_inverse: [f32; 3],
     negative: [bool; 3],
 }
 
 impl BvhRay {
     fn new(ray: &Ray) -> Self {
+        // 1 + 2γ(3) for f32: covers the rounding of the three operations of each slab. It
+        // multiplies the reciprocal once per ray instead of each far distance: the far
+        // distance then takes the same four roundings as `(high − o)·(1/d)·W`, with the
+        // same bound.
+        const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5;
         let inverse = ray.direction.recip();
+        let inverse_f32 = inverse.as_vec3();
         Self {
             origin: ray.origin.as_vec3().to_array(),
-            inverse_direction: inverse.as_vec3().to_array(),
+            inverse_direction: inverse_f32.to_array(),
+            widened_inverse: (inverse_f32 * WIDEN).to_array(),
             // From the reciprocal, not the direction: −0.0 has a reciprocal of −∞.
             negative: [inverse.x < 0.0, inverse.y < 0.0, inverse.z < 0.0],
         }
@@ -167,8 +176,6 @@ impl BvhRay {
     /// it meets within `(t_min, t_max)` (bit `i`: child `i`).
     #[inline(always)]
     fn enter(&self, node: &Node, t_min: f32, t_max: f32) -> (Vec4, u32) {
-        // 1 + 2γ(3) for f32: covers the rounding of the three operations of each slab.
-        const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5;
         let mut near = Vec4::splat(t_min);
         let mut far = Vec4::splat(t_max);
         for axis in 0..3 {
@@ -178,8 +185,9 @@ impl BvhRay {
             let (low, high) = (node.slabs[near_side][axis], node.slabs[far_side][axis]);
             let origin = Vec4::splat(self.origin[axis]);
             let inverse = Vec4::splat(self.inverse_direction[axis]);
+            let widened = Vec4::splat(self.widened_inverse[axis]);
             let t_low = (low - origin) * inverse;
-            let t_high = (high - origin) * inverse * WIDEN;
+            let t_high = (high - origin) * widened;
             // 0·∞ on a slab boundary is NaN. With the new value first, `max`/`min` keep the
             // old bound for NaN (`f32::max` ignores NaN, and SSE's `maxps` returns its second
             // operand), which leaves that axis unconstrained: conservative.
@@ -355,6 +363,16 @@ impl Bvh {
             } else {
                 let node = &self.nodes[visit.child as usize];
                 let (near, mut hit) = bvh_ray.enter(node, t_min, t_max);
+                if hit != 0 && hit & (hit - 1) == 0 {
+                    // One child met (the usual case): nothing to sort.
+                    let child = hit.trailing_zeros() as usize;
+                    visit = Visit {
+                        child: node.child[child],
+                        count: node.count[child],
+                        near: near[child],
+                    };
+                    continue;
+                }
                 // The children met, farthest first, so that the nearest is visited next.
                 let mut met = [Visit::default(); 4];
                 let mut count = 0;
