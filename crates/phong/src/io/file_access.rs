@@ -81,8 +81,50 @@ impl FileAccess {
     /// A refusal (as `PermissionDenied`) or the system's error.
     pub fn read(&self, path: &Path) -> io::Result<Vec<u8>> {
         let allowed = self.check(path)?;
-        std::fs::read(allowed)
+        read_whole(&allowed, PARALLEL_READ_BYTES)
     }
+}
+
+/// Files at least this large are read in two halves at once.
+const PARALLEL_READ_BYTES: u64 = 8 << 20;
+
+/// The whole file at `path`, as [`std::fs::read`] gives it. With the `parallel` feature, on
+/// Unix, a file of at least `parallel_from` bytes is read in two halves on two threads:
+/// copying a large file out of the page cache into new memory (whose pages are mapped as they
+/// are first written) took 34–51 ms of the dragon's 0.9 s on one thread.
+fn read_whole(path: &Path, parallel_from: u64) -> io::Result<Vec<u8>> {
+    #[cfg(all(unix, feature = "parallel"))]
+    {
+        use std::io::Read;
+        use std::os::unix::fs::FileExt;
+        let mut file = std::fs::File::open(path)?;
+        let size = file.metadata()?.len();
+        if let Ok(length) = usize::try_from(size)
+            && size >= parallel_from
+        {
+            let mut bytes = vec![0; length];
+            let (first, second) = bytes.split_at_mut(length / 2);
+            let offset = first.len() as u64;
+            let (read_first, read_second) = rayon::join(
+                || file.read_exact_at(first, 0),
+                || file.read_exact_at(second, offset),
+            );
+            match read_first.and(read_second) {
+                Ok(()) => {
+                    // A file that grew since its size was taken is read to its new end, as
+                    // `fs::read` would read it.
+                    std::io::Seek::seek(&mut file, std::io::SeekFrom::Start(size))?;
+                    file.read_to_end(&mut bytes)?;
+                    return Ok(bytes);
+                }
+                // It shrank: read it again the plain way.
+                Err(error) if error.kind() == io::ErrorKind::UnexpectedEof => {}
+                Err(error) => return Err(error),
+            }
+        }
+    }
+    let _ = parallel_from;
+    std::fs::read(path)
 }
 
 /// The real path of `path`: absolute, without `.`, `..` or symbolic links.
@@ -98,6 +140,27 @@ fn canonical(path: &Path) -> Result<PathBuf, AccessError> {
 mod tests {
     use super::*;
     use std::fs;
+
+    #[test]
+    fn a_file_read_in_halves_is_the_file() {
+        let folder = tempfile::tempdir().unwrap();
+        for length in [0, 1, 2, 3, 1000, 1001] {
+            let path = folder.path().join(format!("{length}.bin"));
+            let bytes: Vec<u8> = (0..length).map(|i| (i * 7 % 251) as u8).collect();
+            fs::write(&path, &bytes).unwrap();
+            assert_eq!(read_whole(&path, 0).unwrap(), bytes, "{length} bytes");
+            assert_eq!(
+                read_whole(&path, u64::MAX).unwrap(),
+                bytes,
+                "{length} bytes"
+            );
+        }
+        let missing = folder.path().join("missing.bin");
+        assert_eq!(
+            read_whole(&missing, 0).unwrap_err().kind(),
+            io::ErrorKind::NotFound
+        );
+    }
 
     /// `root/scene/mesh.obj`, and `outside.obj` beside `root`.
     fn folders() -> (tempfile::TempDir, PathBuf) {
