@@ -593,31 +593,59 @@ fn is_degenerate(data: &MeshData, t: usize) -> bool {
 /// the normal.
 fn world_normals(
     data: &mut MeshData,
-    transform_normal: impl Fn(Vec3) -> Vec3,
+    transform_normal: impl Fn(Vec3) -> Vec3 + Sync,
 ) -> (Vec<[f32; 3]>, Option<Vec<[u32; 3]>>) {
     let corner_has_normal = |t: usize, corner: usize| {
         data.normal_indices
             .get(t)
             .is_some_and(|n| n[corner] != NO_INDEX)
     };
-    let mut vertex_sums = vec![Vec3::ZERO; data.positions.len()];
-    for (t, corners) in data.position_indices.iter().enumerate() {
-        if (0..3).all(|c| corner_has_normal(t, c)) {
-            continue;
-        }
-        let [p0, p1, p2] = corners.map(|i| to_vec3(&data.positions[i as usize]));
-        let weighted = (p1 - p0).cross(p2 - p0);
-        for (corner, &vertex) in corners.iter().enumerate() {
-            if !corner_has_normal(t, corner) {
-                vertex_sums[vertex as usize] += weighted;
+    // Each vertex sums the (area-weighted) normals of its triangles in file order. The
+    // vertices are shared out in ranges, one per thread, and every thread goes through all
+    // the triangles adding only to its own vertices, so each sum is taken in the same order
+    // as on one thread: the same bits.
+    let add_triangles_to = |first_vertex: usize, sums: &mut [Vec3]| {
+        let range = first_vertex..first_vertex + sums.len();
+        for (t, corners) in data.position_indices.iter().enumerate() {
+            if !corners.iter().any(|&v| range.contains(&(v as usize))) {
+                continue;
+            }
+            if (0..3).all(|c| corner_has_normal(t, c)) {
+                continue;
+            }
+            let [p0, p1, p2] = corners.map(|i| to_vec3(&data.positions[i as usize]));
+            let weighted = (p1 - p0).cross(p2 - p0);
+            for (corner, &vertex) in corners.iter().enumerate() {
+                if range.contains(&(vertex as usize)) && !corner_has_normal(t, corner) {
+                    sums[vertex as usize - first_vertex] += weighted;
+                }
             }
         }
+    };
+    let mut vertex_sums = vec![Vec3::ZERO; data.positions.len()];
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        let threads = rayon::current_num_threads().max(1);
+        let per_thread = vertex_sums.len().div_ceil(threads).max(1 << 14);
+        vertex_sums
+            .par_chunks_mut(per_thread)
+            .enumerate()
+            .for_each(|(k, sums)| add_triangles_to(k * per_thread, sums));
     }
-    let computed = vertex_sums
-        .iter()
-        .map(|&n| transform_normal(n).as_vec3().to_array());
+    #[cfg(not(feature = "parallel"))]
+    add_triangles_to(0, &mut vertex_sums);
+    let to_world = |&n: &Vec3| transform_normal(n).as_vec3().to_array();
+    #[cfg(feature = "parallel")]
+    let computed: Vec<[f32; 3]> = {
+        use rayon::prelude::*;
+        vertex_sums.par_iter().map(to_world).collect()
+    };
+    #[cfg(not(feature = "parallel"))]
+    let computed: Vec<[f32; 3]> = vertex_sums.iter().map(to_world).collect();
+    drop(vertex_sums);
     if data.normal_indices.is_empty() {
-        return (computed.collect(), None);
+        return (computed, None);
     }
     let file_count = data.normals.len() as u32;
     let mut normals = std::mem::take(&mut data.normals);
@@ -708,6 +736,25 @@ pub fn icosphere(level: u32) -> MeshData {
 #[cfg(test)]
 mod tests {
     use super::*;
+
+    #[cfg(feature = "parallel")]
+    #[test]
+    fn computed_vertex_normals_are_the_same_bits_on_any_number_of_threads() {
+        // 40,962 vertices: more than one range of vertices per thread.
+        let data = icosphere(6);
+        let on = |threads: usize| {
+            let pool = rayon::ThreadPoolBuilder::new()
+                .num_threads(threads)
+                .build()
+                .unwrap();
+            pool.install(|| world_normals(&mut data.clone(), |n| n).0)
+        };
+        let one_thread = on(1);
+        assert_eq!(one_thread.len(), data.positions.len());
+        for threads in [2, 3, 7] {
+            assert_eq!(on(threads), one_thread, "{threads} threads");
+        }
+    }
 
     fn quad() -> MeshData {
         // The unit square in the xz-plane at y = 0, as two triangles wound upwards (+y).
