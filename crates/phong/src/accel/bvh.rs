@@ -325,6 +325,26 @@ impl Bvh {
         self.nodes.len()
     }
 
+    /// The box around every primitive: the union of the root's children (exact, since each
+    /// box is the exact union of its primitives' `f32` boxes). Empty for an empty hierarchy.
+    pub fn bounds(&self) -> Aabb {
+        let Some(root) = self.nodes.first() else {
+            return Aabb::EMPTY;
+        };
+        let [low, high] = &root.slabs;
+        let min = Vec3A::new(
+            low[0].min_element(),
+            low[1].min_element(),
+            low[2].min_element(),
+        );
+        let max = Vec3A::new(
+            high[0].max_element(),
+            high[1].max_element(),
+            high[2].max_element(),
+        );
+        Bounds32 { min, max }.to_aabb()
+    }
+
     /// The closest primitive `ray` meets with `t` in `interval`.
     ///
     /// `intersect(i, interval)` tests primitive `i` (in the build's order) and returns its
@@ -1168,6 +1188,16 @@ mod tests {
         assert!(!bvh.is_empty());
         order.sort_unstable();
         assert_eq!(order, (0..100).collect::<Vec<u32>>());
+    }
+
+    #[test]
+    fn the_bounds_are_the_union_of_every_box() {
+        assert_eq!(Bvh::default().bounds(), Aabb::EMPTY);
+        for n in [1, 3, 4, 5, 100] {
+            let boxes = unit_boxes_along_x(n);
+            let union = boxes.iter().fold(Aabb::EMPTY, |all, b| all.union(*b));
+            assert_eq!(Bvh::build(&boxes).0.bounds(), union, "{n} boxes");
+        }
     }
 
     #[test]

@@ -218,9 +218,8 @@ impl Mesh {
                 positions[i2 as usize],
             )
         };
-        self.bounds =
-            (0..triangles.len()).fold(Aabb::EMPTY, |b, t| b.union(bounds_of(t).to_aabb()));
         let (bvh, order) = Bvh::build_f32(triangles.len(), bounds_of);
+        self.bounds = bvh.bounds();
         self.bvh = bvh;
         permute(&mut self.triangles, &order);
         if let Some(indices) = &mut self.normal_indices {
