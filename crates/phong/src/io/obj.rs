@@ -359,6 +359,30 @@ fn parse_chunks(text: &[u8], path: &Path) -> Result<Vec<Chunk>, MeshError> {
     Ok(vec![parse_chunk(text, path, Counts::default())?])
 }
 
+/// The parts one after another, copied in parallel (one part per chunk of the file).
+fn concatenate<'a, T: Copy + Default + Send + Sync + 'a>(
+    parts: impl Iterator<Item = &'a [T]>,
+) -> Vec<T> {
+    let parts: Vec<&[T]> = parts.collect();
+    let mut all = vec![T::default(); parts.iter().map(|part| part.len()).sum()];
+    let mut slots = Vec::with_capacity(parts.len());
+    let mut rest = &mut all[..];
+    for part in &parts {
+        let (slot, tail) = std::mem::take(&mut rest).split_at_mut(part.len());
+        slots.push(slot);
+        rest = tail;
+    }
+    let copy = |(slot, part): (&mut [T], &&[T])| slot.copy_from_slice(part);
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        slots.into_par_iter().zip(&parts).for_each(copy);
+    }
+    #[cfg(not(feature = "parallel"))]
+    slots.into_iter().zip(&parts).for_each(copy);
+    all
+}
+
 /// What one chunk of the file holds, with indices already absolute.
 #[derive(Default)]
 struct Chunk {
@@ -886,13 +910,13 @@ fn assemble(
     path: &Path,
     read_file: &dyn Fn(&Path) -> std::io::Result<Vec<u8>>,
 ) -> Result<MeshData, MeshError> {
-    let mut mesh = MeshData::default();
-    let total = |count: fn(&Chunk) -> usize| chunks.iter().map(count).sum::<usize>();
-    mesh.positions.reserve_exact(total(|c| c.positions.len()));
-    mesh.texcoords.reserve_exact(total(|c| c.texcoords.len()));
-    mesh.normals.reserve_exact(total(|c| c.normals.len()));
-    let triangles = total(|c| c.position_indices.len());
-    mesh.position_indices.reserve_exact(triangles);
+    let mut mesh = MeshData {
+        positions: concatenate(chunks.iter().map(|c| &c.positions[..])),
+        texcoords: concatenate(chunks.iter().map(|c| &c.texcoords[..])),
+        normals: concatenate(chunks.iter().map(|c| &c.normals[..])),
+        position_indices: concatenate(chunks.iter().map(|c| &c.position_indices[..])),
+        ..MeshData::default()
+    };
     let has_texcoords = chunks.iter().any(|c| !c.texcoord_indices.is_empty());
     let has_normals = chunks.iter().any(|c| !c.normal_indices.is_empty());
     let has_materials = chunks.iter().any(|c| !c.material_runs.is_empty());
@@ -963,10 +987,6 @@ fn assemble(
                 warnings.push((line, here(line, &message)));
             }
         }
-        mesh.positions.extend(chunk.positions);
-        mesh.texcoords.extend(chunk.texcoords);
-        mesh.normals.extend(chunk.normals);
-        mesh.position_indices.extend(chunk.position_indices);
         for (has, all, part) in [
             (
                 has_texcoords,
