@@ -121,6 +121,10 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     if !args.quiet {
         eprintln!("{}", report::summary(&scene, &stats, seconds, &output));
     }
+    // The process ends here, and the system takes its memory back at once; freeing the
+    // scene and the image piece by piece first took ~20 ms of the dragon's 0.85 s.
+    std::mem::forget(image);
+    std::mem::forget(scene);
     Ok(())
 }
 
