@@ -240,6 +240,8 @@ struct Counts {
     texcoords: u32,
     normals: u32,
     lines: u32,
+    /// `f` lines (at least one triangle each): only for reserving a chunk's room.
+    faces: u32,
 }
 
 /// The statements the parser knows by their first token.
@@ -285,6 +287,7 @@ fn count_chunk(text: &[u8]) -> Counts {
             Some(Keyword::Position) => counts.positions += 1,
             Some(Keyword::Texcoord) => counts.texcoords += 1,
             Some(Keyword::Normal) => counts.normals += 1,
+            Some(Keyword::Face) => counts.faces += 1,
             _ => {}
         }
     }
@@ -330,7 +333,12 @@ fn parse_chunks(text: &[u8], path: &Path) -> Result<Vec<Chunk>, MeshError> {
 
     let pieces = split_into_chunks(text, CHUNK_BYTES);
     if pieces.len() <= 1 {
-        return Ok(vec![parse_chunk(text, path, Counts::default())?]);
+        return Ok(vec![parse_chunk(
+            text,
+            path,
+            Counts::default(),
+            &Counts::default(),
+        )?]);
     }
     let counts: Vec<Counts> = pieces.par_iter().map(|piece| count_chunk(piece)).collect();
     let mut before = Counts::default();
@@ -348,7 +356,8 @@ fn parse_chunks(text: &[u8], path: &Path) -> Result<Vec<Chunk>, MeshError> {
     let results: Vec<Result<Chunk, MeshError>> = pieces
         .par_iter()
         .zip(starts)
-        .map(|(piece, start)| parse_chunk(piece, path, start))
+        .zip(&counts)
+        .map(|((piece, start), own)| parse_chunk(piece, path, start, own))
         .collect();
     // The first error in file order, as the sequential parser would report it.
     results.into_iter().collect()
@@ -356,7 +365,12 @@ fn parse_chunks(text: &[u8], path: &Path) -> Result<Vec<Chunk>, MeshError> {
 
 #[cfg(not(feature = "parallel"))]
 fn parse_chunks(text: &[u8], path: &Path) -> Result<Vec<Chunk>, MeshError> {
-    Ok(vec![parse_chunk(text, path, Counts::default())?])
+    Ok(vec![parse_chunk(
+        text,
+        path,
+        Counts::default(),
+        &Counts::default(),
+    )?])
 }
 
 /// The parts one after another, copied in parallel (one part per chunk of the file).
@@ -422,11 +436,18 @@ struct ChunkParser<'p> {
     corners: Vec<Corner>,
 }
 
-fn parse_chunk(text: &[u8], path: &Path, start: Counts) -> Result<Chunk, MeshError> {
+/// Parses one chunk, whose elements are numbered after `start`'s; `own` (its counts from the
+/// first pass, or zero) sizes its arrays, so that they are not moved as they grow.
+fn parse_chunk(text: &[u8], path: &Path, start: Counts, own: &Counts) -> Result<Chunk, MeshError> {
+    let mut chunk = Chunk::default();
+    chunk.positions.reserve_exact(own.positions as usize);
+    chunk.texcoords.reserve_exact(own.texcoords as usize);
+    chunk.normals.reserve_exact(own.normals as usize);
+    chunk.position_indices.reserve(own.faces as usize);
     let mut parser = ChunkParser {
         path,
         defined: start,
-        chunk: Chunk::default(),
+        chunk,
         name_ids: HashMap::new(),
         corners: Vec::with_capacity(8),
     };
@@ -1109,6 +1130,7 @@ mod tests {
                 texcoords: 2,
                 normals: 3,
                 lines: 0,
+                faces: 0,
             },
             chunk: Chunk::default(),
             name_ids: HashMap::new(),
@@ -1540,7 +1562,10 @@ mod tests {
         let results: Vec<_> = pieces
             .par_iter()
             .zip(starts)
-            .map(|(piece, start)| parse_chunk(piece, Path::new("dir/mesh.obj"), start))
+            .map(|(piece, start)| {
+                let own = count_chunk(piece);
+                parse_chunk(piece, Path::new("dir/mesh.obj"), start, &own)
+            })
             .collect();
         results.into_iter().collect()
     }
@@ -1558,7 +1583,9 @@ mod tests {
         };
         let path = Path::new("dir/mesh.obj");
         let whole = assemble(
-            vec![parse_chunk(text.as_bytes(), path, Counts::default()).unwrap()],
+            vec![
+                parse_chunk(text.as_bytes(), path, Counts::default(), &Counts::default()).unwrap(),
+            ],
             path,
             &read,
         )
@@ -1586,6 +1613,7 @@ mod tests {
             text.as_bytes(),
             Path::new("dir/mesh.obj"),
             Counts::default(),
+            &Counts::default(),
         )
         .err()
         .unwrap()
