@@ -115,6 +115,11 @@ impl Camera {
         }
     }
 
+    /// `tan(fov_y / 2)` of a perspective camera (0 for an orthographic one).
+    pub(crate) fn tan_half_fov_y(&self) -> f64 {
+        self.tan_half_fov_y
+    }
+
     /// The ray through the centre of pixel `(x, y)`.
     pub fn pixel_center_ray(&self, x: u32, y: u32, width: u32, height: u32) -> Ray {
         self.ray_through(f64::from(x) + 0.5, f64::from(y) + 0.5, width, height)

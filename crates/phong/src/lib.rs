@@ -55,6 +55,7 @@ pub mod material;
 pub mod math;
 pub mod mesh;
 pub mod output;
+pub mod packet;
 pub mod render;
 pub mod scene;
 pub mod shading;

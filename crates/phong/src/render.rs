@@ -17,6 +17,7 @@ use crate::image::Framebuffer;
 use crate::light::{Incidence, Light};
 use crate::material::Material;
 use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::packet;
 use crate::scene::{Candidates, Intersection, NamedMaterial, Scene};
 use crate::shading::{LightTerms, SurfaceFrame, Terms, Viewer, light_terms, reflect};
 
@@ -90,7 +91,7 @@ pub fn render(
             return None;
         }
         let mut stats = RenderStats::default();
-        let mut scratch = Vec::new();
+        let mut scratch = TileScratch::default();
         let y0 = band * side;
         let rows = side.min(height - y0);
         for x0 in (0..width).step_by(side as usize) {
@@ -213,7 +214,28 @@ impl Tile {
 }
 
 /// A primary ray of a tile and what it hit.
-type PrimaryHit = (Ray, Option<Intersection>);
+pub(crate) type PrimaryHit = (Ray, Option<Intersection>);
+
+/// What [`render_tile`] keeps from tile to tile, so that it allocates only for the first.
+#[derive(Debug)]
+pub struct TileScratch {
+    /// The tile's primary rays and their hits.
+    hits: Vec<PrimaryHit>,
+    /// The value of each primary ray.
+    values: Vec<Color>,
+    /// The arrays of the packets.
+    packets: Box<packet::Workspace>,
+}
+
+impl Default for TileScratch {
+    fn default() -> Self {
+        Self {
+            hits: Vec::new(),
+            values: Vec::new(),
+            packets: packet::Workspace::new(),
+        }
+    }
+}
 
 /// Renders the pixels of `tile`, handing each one's value to `emit(x, y, value)`.
 ///
@@ -221,43 +243,55 @@ type PrimaryHit = (Ray, Option<Intersection>);
 /// tile's frustum may meet. Then, knowing the box of the points the tile sees, the objects
 /// that may block each light there are found once for the tile, and every hit is shaded
 /// testing only those. The culling is conservative, so each pixel is exactly what
-/// [`trace`] would give its rays one by one. `scratch` is reused from tile to tile.
+/// [`trace`] would give its rays one by one. Both passes take the rays in packets
+/// ([`crate::packet`]), with the same result bit for bit.
 pub fn render_tile(
     scene: &Scene,
     tile: &Tile,
-    scratch: &mut Vec<PrimaryHit>,
+    scratch: &mut TileScratch,
     stats: &mut RenderStats,
     mut emit: impl FnMut(u32, u32, Color),
 ) {
     let settings = &scene.settings;
     let samples = settings.samples.max(1);
-    let visible = scene.candidates_in_frustum(&tile.frustum(scene));
-    scratch.clear();
-    let mut seen = Aabb::EMPTY;
-    tile.for_each_pixel(|x, y| {
-        for sample in 0..samples {
-            let ray = primary_ray(scene, x, y, sample);
-            let hit = scene.closest_hit_among(&ray, Interval::POSITIVE, &visible);
-            if let Some(hit) = &hit {
-                seen = seen.including(ray.at(hit.t));
-            }
-            scratch.push((ray, hit));
+    let hits = &mut scratch.hits;
+    hits.clear();
+    match scene.candidates_in_frustum(&tile.frustum(scene)) {
+        Candidates::Only(visible) => {
+            packet::trace_primary(scene, tile, &visible, &mut scratch.packets, hits);
         }
-    });
-    stats.primary_rays += scratch.len() as u64;
+        Candidates::All => tile.for_each_pixel(|x, y| {
+            for sample in 0..samples {
+                let ray = primary_ray(scene, x, y, sample);
+                let hit = scene.closest_hit(&ray, Interval::POSITIVE);
+                hits.push((ray, hit));
+            }
+        }),
+    }
+    stats.primary_rays += hits.len() as u64;
+    let seen = hits
+        .iter()
+        .filter_map(|(ray, hit)| hit.map(|hit| ray.at(hit.t)))
+        .fold(Aabb::EMPTY, Aabb::including);
     let blockers = shadow_candidates(scene, &seen);
-    let mut traced = scratch.iter();
-    let mut value = |stats: &mut RenderStats| match traced.next() {
-        Some((ray, Some(hit))) => shade_among(scene, ray, hit, 0, stats, &blockers).total(),
-        _ => settings.background,
-    };
+    scratch.values.clear();
+    packet::shade(
+        scene,
+        hits,
+        &blockers,
+        &mut scratch.packets,
+        stats,
+        &mut scratch.values,
+    );
+    let mut values = scratch.values.iter();
+    let mut value = || *values.next().expect("a value for every primary ray");
     tile.for_each_pixel(|x, y| {
         if samples == 1 {
-            emit(x, y, value(stats));
+            emit(x, y, value());
         } else {
             let mut sum = Color::ZERO;
             for _ in 0..samples {
-                sum += value(stats);
+                sum += value();
             }
             emit(x, y, sum / f64::from(samples));
         }
@@ -320,9 +354,15 @@ pub fn render_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> C
         height: 1,
     };
     let mut value = Color::ZERO;
-    render_tile(scene, &tile, &mut Vec::new(), stats, |_, _, color| {
-        value = color;
-    });
+    render_tile(
+        scene,
+        &tile,
+        &mut TileScratch::default(),
+        stats,
+        |_, _, color| {
+            value = color;
+        },
+    );
     value
 }
 
@@ -484,7 +524,7 @@ pub fn shade(
 
 /// [`shade`], testing for each light `l` only the objects in `blockers[l]` (which must hold
 /// every object that can block it here); an empty `blockers` means all objects.
-fn shade_among(
+pub(crate) fn shade_among(
     scene: &Scene,
     ray: &Ray,
     hit: &Intersection,
@@ -539,12 +579,22 @@ fn shade_among(
         terms.add_light(unshadowed);
     }
     if material.is_mirror() && depth < settings.max_depth {
-        let direction = reflect(surface.to_eye, surface.normal);
-        let mirror_ray = spawn_ray(scene, &surface, direction);
-        stats.mirror_rays += 1;
-        terms.mirror = material.kr * trace(scene, &mirror_ray, depth + 1, stats);
+        terms.mirror = mirror_term(scene, &surface, depth, stats);
     }
     terms
+}
+
+/// `kr·I_mirror`: what the mirror ray from `surface` sees, `depth` bounces deep, times `kr`.
+pub(crate) fn mirror_term(
+    scene: &Scene,
+    surface: &SurfacePoint,
+    depth: u32,
+    stats: &mut RenderStats,
+) -> Color {
+    let direction = reflect(surface.to_eye, surface.normal);
+    let mirror_ray = spawn_ray(scene, surface, direction);
+    stats.mirror_rays += 1;
+    surface.material.kr * trace(scene, &mirror_ray, depth + 1, stats)
 }
 
 /// Whether the light is in front of the surface, `N·L > 0`, where a light with a position
@@ -629,14 +679,8 @@ fn is_blocked_among(
     candidates: &Candidates,
     except: Option<u32>,
 ) -> bool {
-    // The list is ascending without repeats, so only an empty list or `[except]` leaves
-    // nothing to test.
-    if let Candidates::Only(objects) = candidates {
-        match objects.as_slice() {
-            [] => return false,
-            [only] if Some(*only) == except => return false,
-            _ => {}
-        }
+    if !may_block(candidates, except) {
+        return false;
     }
     let shadow_ray = spawn_ray(scene, surface, incidence.to_light);
     let t_max = match light_position {
@@ -644,4 +688,17 @@ fn is_blocked_among(
         None => f64::INFINITY,
     };
     t_max > 0.0 && scene.occluded_among(&shadow_ray, t_max, candidates, except)
+}
+
+/// Whether `candidates` hold an object other than `except`. The list is ascending without
+/// repeats, so only an empty list or `[except]` leaves nothing to test.
+pub(crate) fn may_block(candidates: &Candidates, except: Option<u32>) -> bool {
+    match candidates {
+        Candidates::All => true,
+        Candidates::Only(objects) => match objects.as_slice() {
+            [] => false,
+            [only] => Some(*only) != except,
+            _ => true,
+        },
+    }
 }

@@ -1,0 +1,959 @@
+//! Packets: the rays of a tile traced and shaded together, one stage at a time.
+//!
+//! [`crate::render`] follows one ray at a time from the camera to its pixel. This module takes
+//! the same path with up to [`PACKET`] rays at once, kept as arrays of coordinates (one array
+//! for the `x` of every ray, one for the `y`, …): the camera makes all the primary rays, each
+//! object the tile may see is tested against all of them, and the equation is evaluated one
+//! light at a time for all the hits. Each stage is a loop over the lanes with no calls and no
+//! branches that cannot become selects, which the compiler turns into SIMD instructions. What
+//! does not fit that mould stays scalar, lane by lane, with the one-ray code: powers, shadow
+//! rays that have objects to test, mirrors, hits on meshes.
+//!
+//! Every lane computes exactly the operations of the one-ray path, in the same order (each
+//! function names the one it follows), so the image is the same bit for bit; the tests below
+//! compare the two on random scenes.
+
+use crate::camera::Projection;
+use crate::color::Color;
+use crate::geometry::{Plane, Shape, Sphere};
+use crate::light::Light;
+use crate::material::{Illumination, Material};
+use crate::math::{Interval, Ray, Vec3};
+use crate::render::{self, PrimaryHit, RenderStats, Tile};
+use crate::scene::{Candidates, Intersection, Scene};
+use crate::shading::{SpecularModel, Terms, Viewer, blinn_phong_specular};
+use wide::f64x4;
+
+/// The most rays in a packet: one 8 × 8 tile at one sample per pixel.
+pub const PACKET: usize = 64;
+
+/// Lanes computed by one SIMD value.
+const WIDTH: usize = 4;
+
+/// SIMD values per packet.
+const CHUNKS: usize = PACKET / WIDTH;
+
+/// One number per lane, in SIMD values of [`WIDTH`] lanes.
+#[derive(Clone, Copy)]
+struct Lanes([f64x4; CHUNKS]);
+
+impl Lanes {
+    const ZERO: Self = Self([f64x4::ZERO; CHUNKS]);
+
+    fn get(&self, lane: usize) -> f64 {
+        self.0[lane / WIDTH].as_array()[lane % WIDTH]
+    }
+
+    fn set(&mut self, lane: usize, value: f64) {
+        self.0[lane / WIDTH].as_mut_array()[lane % WIDTH] = value;
+    }
+}
+
+/// A yes or no per lane, as SIMD comparisons give them: every bit set for yes.
+#[derive(Clone, Copy)]
+struct Mask([f64x4; CHUNKS]);
+
+impl Mask {
+    const NONE: Self = Self([f64x4::ZERO; CHUNKS]);
+
+    fn is_set(&self, lane: usize) -> bool {
+        self.0[lane / WIDTH].to_bitmask() & (1 << (lane % WIDTH)) != 0
+    }
+
+    fn set(&mut self, lane: usize, yes: bool) {
+        let bits = if yes { u64::MAX } else { 0 };
+        self.0[lane / WIDTH].as_mut_array()[lane % WIDTH] = f64::from_bits(bits);
+    }
+}
+
+/// One vector per lane, by coordinate.
+#[derive(Clone, Copy)]
+struct Vectors {
+    x: Lanes,
+    y: Lanes,
+    z: Lanes,
+}
+
+impl Vectors {
+    const ZERO: Self = Self {
+        x: Lanes::ZERO,
+        y: Lanes::ZERO,
+        z: Lanes::ZERO,
+    };
+
+    fn get(&self, lane: usize) -> Vec3 {
+        Vec3::new(self.x.get(lane), self.y.get(lane), self.z.get(lane))
+    }
+
+    fn set(&mut self, lane: usize, v: Vec3) {
+        self.x.set(lane, v.x);
+        self.y.set(lane, v.y);
+        self.z.set(lane, v.z);
+    }
+
+    /// The SIMD values of chunk `c`.
+    fn chunk(&self, c: usize) -> (f64x4, f64x4, f64x4) {
+        (self.x.0[c], self.y.0[c], self.z.0[c])
+    }
+
+    fn set_chunk(&mut self, c: usize, (x, y, z): (f64x4, f64x4, f64x4)) {
+        self.x.0[c] = x;
+        self.y.0[c] = y;
+        self.z.0[c] = z;
+    }
+}
+
+/// The chunks that hold the first `len` lanes (bounded, so that the compiler knows every
+/// index is in bounds).
+fn chunks(len: usize) -> std::ops::Range<usize> {
+    0..len.div_ceil(WIDTH).min(CHUNKS)
+}
+
+/// `a·b` of three coordinates each, summed in the order of `Vec3::dot`.
+fn dot(a: (f64x4, f64x4, f64x4), b: (f64x4, f64x4, f64x4)) -> f64x4 {
+    a.0 * b.0 + a.1 * b.1 + a.2 * b.2
+}
+
+/// `if a < b { a } else { b }` in every lane: `Vec3::min`'s rule (and `f64::min`'s when `b` is
+/// not NaN).
+fn min(a: f64x4, b: f64x4) -> f64x4 {
+    a.simd_lt(b).select(a, b)
+}
+
+/// `shading::saturate` of one channel in every lane: beyond the largest finite `f64`, back to it.
+fn saturate(channel: f64x4) -> f64x4 {
+    min(channel, f64x4::splat(f64::MAX))
+}
+
+/// The arrays of a packet's stages, made once per thread and reused for every tile: at some
+/// 20 KB, zeroing them for each tile cost more than the work done in them.
+pub struct Workspace {
+    rays: RayPacket,
+    surfaces: Surfaces,
+    light: LightLanes,
+    diffuse: Vectors,
+    specular: Vectors,
+}
+
+impl Workspace {
+    /// Arrays for one packet, on the heap.
+    pub fn new() -> Box<Self> {
+        Box::new(Self {
+            rays: RayPacket {
+                len: 0,
+                origin: Vectors::ZERO,
+                direction: Vectors::ZERO,
+                t: Lanes::ZERO,
+                object: [NO_OBJECT; PACKET],
+                primitive: [0; PACKET],
+                barycentric: [[0.0; 3]; PACKET],
+            },
+            surfaces: Surfaces::new(),
+            light: LightLanes {
+                to_light: Vectors::ZERO,
+                scale: Lanes::ZERO,
+                n_dot_l: Lanes::ZERO,
+                lit: Mask::NONE,
+                spec: Lanes::ZERO,
+                diffuse: Vectors::ZERO,
+                specular: Vectors::ZERO,
+            },
+            diffuse: Vectors::ZERO,
+            specular: Vectors::ZERO,
+        })
+    }
+}
+
+impl std::fmt::Debug for Workspace {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str("Workspace")
+    }
+}
+
+/// No object met yet.
+const NO_OBJECT: u32 = u32::MAX;
+
+/// The rays of a packet and the closest hit each has met so far.
+struct RayPacket {
+    /// How many lanes are in use.
+    len: usize,
+    origin: Vectors,
+    direction: Vectors,
+    /// The closest `t` so far: the upper end of the interval still searched.
+    t: Lanes,
+    object: [u32; PACKET],
+    primitive: [u32; PACKET],
+    barycentric: [[f64; 3]; PACKET],
+}
+
+impl RayPacket {
+    /// The indices of the lanes in use.
+    fn lanes(&self) -> std::ops::Range<usize> {
+        0..self.len.min(PACKET)
+    }
+
+    /// Lanes of chunk `c` whose ray met the object with `met` set now meet `object`.
+    fn record(&mut self, c: usize, met: f64x4, object: u32) {
+        let bits = met.to_bitmask();
+        if bits == 0 {
+            return;
+        }
+        for k in 0..WIDTH {
+            if bits & (1 << k) != 0 {
+                self.object[c * WIDTH + k] = object;
+            }
+        }
+    }
+}
+
+/// Traces the primary rays of `tile` (each pixel's samples in turn, pixels in rows) against
+/// `objects` only, pushing each ray and its closest hit to `out`: what
+/// [`Scene::closest_hit_among`] gives the rays of `render::primary_ray` one by one.
+pub fn trace_primary(
+    scene: &Scene,
+    tile: &Tile,
+    objects: &[u32],
+    workspace: &mut Workspace,
+    out: &mut Vec<PrimaryHit>,
+) {
+    let rays = &mut workspace.rays;
+    let samples = scene.settings.samples.max(1);
+    let mut image_x = Lanes::ZERO;
+    let mut image_y = Lanes::ZERO;
+    let mut filled = 0;
+    for y in tile.y0..tile.y0 + tile.height {
+        for x in tile.x0..tile.x0 + tile.width {
+            for sample in 0..samples {
+                // The centre for the first (`sample_offset(0)`, without its two `floor`s).
+                let (dx, dy) = match sample {
+                    0 => (0.5, 0.5),
+                    _ => render::sample_offset(sample),
+                };
+                image_x.set(filled, f64::from(x) + dx);
+                image_y.set(filled, f64::from(y) + dy);
+                filled += 1;
+                if filled == PACKET {
+                    trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+                    filled = 0;
+                }
+            }
+        }
+    }
+    if filled > 0 {
+        trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+    }
+}
+
+/// The rays through the first `len` image points `(image_x[i], image_y[i])`, traced against
+/// `objects` in their order.
+fn trace_packet(
+    scene: &Scene,
+    image_x: &Lanes,
+    image_y: &Lanes,
+    len: usize,
+    objects: &[u32],
+    rays: &mut RayPacket,
+    out: &mut Vec<PrimaryHit>,
+) {
+    rays.len = len;
+    rays.t = Lanes([f64x4::splat(f64::INFINITY); CHUNKS]);
+    rays.object = [NO_OBJECT; PACKET];
+    camera_rays(scene, image_x, image_y, rays);
+    for &object in objects {
+        match &scene.objects[object as usize].shape {
+            Shape::Sphere(sphere) => meet(sphere, sphere_hits, object, rays),
+            Shape::Plane(plane) => meet(plane, plane_hits, object, rays),
+            shape @ Shape::Mesh(_) => meet_one_by_one(shape, object, rays),
+        }
+    }
+    for lane in rays.lanes() {
+        let ray = Ray::new(rays.origin.get(lane), rays.direction.get(lane));
+        let hit = (rays.object[lane] != NO_OBJECT).then(|| Intersection {
+            t: rays.t.get(lane),
+            object: rays.object[lane] as usize,
+            primitive: rays.primitive[lane],
+            barycentric: rays.barycentric[lane],
+        });
+        out.push((ray, hit));
+    }
+}
+
+/// The camera's rays through the image points: [`crate::Camera::ray_through`] in lanes.
+fn camera_rays(scene: &Scene, image_x: &Lanes, image_y: &Lanes, rays: &mut RayPacket) {
+    let camera = &scene.camera;
+    let splat3 = |v: Vec3| (f64x4::splat(v.x), f64x4::splat(v.y), f64x4::splat(v.z));
+    let (forward, right, up) = (
+        splat3(camera.forward),
+        splat3(camera.right),
+        splat3(camera.true_up),
+    );
+    let position = splat3(camera.position);
+    let width = f64::from(scene.settings.width);
+    let height = f64::from(scene.settings.height);
+    let aspect = f64x4::splat(width / height);
+    let (width, height) = (f64x4::splat(width), f64x4::splat(height));
+    let (one, two) = (f64x4::ONE, f64x4::splat(2.0));
+    for c in chunks(rays.len) {
+        let sx = two * image_x.0[c] / width - one;
+        let sy = one - two * image_y.0[c] / height;
+        match camera.projection {
+            Projection::Perspective { .. } => {
+                let tan_half = f64x4::splat(camera.tan_half_fov_y());
+                let along_right = sx * tan_half * aspect;
+                let along_up = sy * tan_half;
+                let x = forward.0 + along_right * right.0 + along_up * up.0;
+                let y = forward.1 + along_right * right.1 + along_up * up.1;
+                let z = forward.2 + along_right * right.2 + along_up * up.2;
+                let inverse_length = one / (x * x + y * y + z * z).sqrt();
+                rays.direction.set_chunk(
+                    c,
+                    (x * inverse_length, y * inverse_length, z * inverse_length),
+                );
+                rays.origin.set_chunk(c, position);
+            }
+            Projection::Orthographic { ortho_height } => {
+                let half = f64x4::splat(ortho_height / 2.0);
+                let along_right = sx * half * aspect;
+                let along_up = sy * half;
+                rays.origin.set_chunk(
+                    c,
+                    (
+                        position.0 + along_right * right.0 + along_up * up.0,
+                        position.1 + along_right * right.1 + along_up * up.1,
+                        position.2 + along_right * right.2 + along_up * up.2,
+                    ),
+                );
+                rays.direction.set_chunk(c, forward);
+            }
+        }
+    }
+}
+
+/// [`Sphere::intersect`] in lanes: for rays from `o` along unit `d`, whether each meets the
+/// sphere with `0 < t < closest`, and its `t` there.
+fn sphere_hits(
+    sphere: &Sphere,
+    o: (f64x4, f64x4, f64x4),
+    d: (f64x4, f64x4, f64x4),
+    closest: f64x4,
+) -> (f64x4, f64x4) {
+    let zero = f64x4::ZERO;
+    let radius = f64x4::splat(sphere.radius);
+    let center = sphere.center;
+    let oc = (
+        o.0 - f64x4::splat(center.x),
+        o.1 - f64x4::splat(center.y),
+        o.2 - f64x4::splat(center.z),
+    );
+    let b = dot(oc, d);
+    let c = dot(oc, oc) - radius * radius;
+    let receding = c.simd_gt(zero) & b.simd_gt(zero);
+    let off_axis = (oc.0 - b * d.0, oc.1 - b * d.1, oc.2 - b * d.2);
+    let discriminant = radius * radius - dot(off_axis, off_axis);
+    let root = discriminant.sqrt();
+    let q = b.simd_gt(zero).select(-b - root, -b + root);
+    let (t_a, t_b) = (c / q, q);
+    let in_order = t_a.simd_le(t_b);
+    let (near, far) = (in_order.select(t_a, t_b), in_order.select(t_b, t_a));
+    let near_inside = zero.simd_lt(near) & near.simd_lt(closest);
+    let far_inside = zero.simd_lt(far) & far.simd_lt(closest);
+    let met =
+        !receding & !discriminant.simd_lt(zero) & q.simd_ne(zero) & (near_inside | far_inside);
+    (met, near_inside.select(near, far))
+}
+
+/// [`Plane::intersect`] in lanes, as [`sphere_hits`].
+fn plane_hits(
+    plane: &Plane,
+    o: (f64x4, f64x4, f64x4),
+    d: (f64x4, f64x4, f64x4),
+    closest: f64x4,
+) -> (f64x4, f64x4) {
+    let zero = f64x4::ZERO;
+    let splat3 = |v: Vec3| (f64x4::splat(v.x), f64x4::splat(v.y), f64x4::splat(v.z));
+    let (point, normal) = (splat3(plane.point), splat3(plane.normal));
+    let denominator = dot(d, normal);
+    let t = dot((point.0 - o.0, point.1 - o.1, point.2 - o.2), normal) / denominator;
+    let met = denominator.simd_ne(zero) & zero.simd_lt(t) & t.simd_lt(closest);
+    (met, t)
+}
+
+/// The rays of the packet meet `object`, a sphere or a plane (`hits` is [`sphere_hits`] or
+/// [`plane_hits`]): a nearer hit becomes a ray's closest.
+fn meet<S>(
+    shape: &S,
+    hits: impl Fn(&S, (f64x4, f64x4, f64x4), (f64x4, f64x4, f64x4), f64x4) -> (f64x4, f64x4),
+    object: u32,
+    rays: &mut RayPacket,
+) {
+    for c in chunks(rays.len) {
+        let closest = rays.t.0[c];
+        let (met, t) = hits(
+            shape,
+            rays.origin.chunk(c),
+            rays.direction.chunk(c),
+            closest,
+        );
+        rays.t.0[c] = met.select(t, closest);
+        rays.record(c, met, object);
+    }
+}
+
+/// Any other shape, one ray at a time with its own `intersect`.
+fn meet_one_by_one(shape: &Shape, object: u32, rays: &mut RayPacket) {
+    for i in rays.lanes() {
+        let ray = Ray::new(rays.origin.get(i), rays.direction.get(i));
+        if let Some(hit) = shape.intersect(&ray, Interval::new(0.0, rays.t.get(i))) {
+            rays.t.set(i, hit.t);
+            rays.object[i] = object;
+            rays.primitive[i] = hit.primitive;
+            rays.barycentric[i] = hit.barycentric;
+        }
+    }
+}
+
+/// The shaded value of each of `hits` (primary rays), pushed to `values` in order: the
+/// background where a ray met nothing, else `render::shade_among(…).total()` at depth 0 with
+/// `blockers` (one list per light). Hits on spheres and planes are shaded in packets, hits on
+/// meshes one by one.
+pub fn shade(
+    scene: &Scene,
+    hits: &[PrimaryHit],
+    blockers: &[Candidates],
+    workspace: &mut Workspace,
+    stats: &mut RenderStats,
+    values: &mut Vec<Color>,
+) {
+    let first = values.len();
+    values.resize(first + hits.len(), scene.settings.background);
+    let values = &mut values[first..];
+    let Workspace {
+        surfaces,
+        light,
+        diffuse,
+        specular,
+        ..
+    } = workspace;
+    surfaces.len = 0;
+    for (index, (ray, hit)) in hits.iter().enumerate() {
+        let Some(hit) = hit else {
+            continue;
+        };
+        let object = &scene.objects[hit.object];
+        let outward = match &object.shape {
+            Shape::Sphere(sphere) => sphere.normal_at(ray.at(hit.t)),
+            Shape::Plane(plane) => plane.normal,
+            Shape::Mesh(_) => {
+                values[index] = render::shade_among(scene, ray, hit, 0, stats, blockers).total();
+                continue;
+            }
+        };
+        let own_plane = matches!(object.shape, Shape::Plane(_)).then_some(hit.object as u32);
+        surfaces.push(scene, index, ray, hit, outward, own_plane);
+        if surfaces.len == PACKET {
+            surfaces.shade(
+                scene,
+                hits,
+                blockers,
+                (light, diffuse, specular),
+                stats,
+                values,
+            );
+            surfaces.len = 0;
+        }
+    }
+    if surfaces.len > 0 {
+        surfaces.shade(
+            scene,
+            hits,
+            blockers,
+            (light, diffuse, specular),
+            stats,
+            values,
+        );
+    }
+}
+
+/// The hits of a packet with what the equation needs of them, after the two-sided flip:
+/// `render::surface_point` in lanes, for spheres and planes (whose geometric and shading
+/// normals are the same).
+struct Surfaces {
+    len: usize,
+    /// Which of the hits each lane is.
+    index: [usize; PACKET],
+    point: Vectors,
+    /// `N = N_g`, facing the viewer.
+    normal: Vectors,
+    /// `V = −d`.
+    to_eye: Vectors,
+    /// The plane a lane's point lies on, which its shadow rays cannot meet.
+    own_plane: [Option<u32>; PACKET],
+    /// The object's material, with `ka = kd` where it follows `kd`.
+    ka: Vectors,
+    kd: Vectors,
+    ks: Vectors,
+    ke: Vectors,
+    ns: [f64; PACKET],
+    illumination: [Illumination; PACKET],
+    /// Whether the material takes light at all (not `illum 0`, colour only).
+    takes_light: Mask,
+    /// Whether it has a specular term: `illum 2` and `ks ≠ 0`.
+    has_specular: Mask,
+    /// Whether a mirror ray must be traced.
+    mirror: [bool; PACKET],
+}
+
+/// One light's terms at every lane, before shadows.
+struct LightLanes {
+    /// `L`.
+    to_light: Vectors,
+    /// `f·c`, the attenuation times the cone factor.
+    scale: Lanes,
+    /// `N·L`.
+    n_dot_l: Lanes,
+    /// Whether the light adds anything: `L` is defined, `N·L > 0` outside the tangent plane,
+    /// the material takes light, and the terms are not both 0.
+    lit: Mask,
+    /// `spec_l` (first `V·R`, on the way to it).
+    spec: Lanes,
+    /// `f·c·Il·kd·max(N·L, 0)` and `f·c·Il·ks·spec`, saturated.
+    diffuse: Vectors,
+    specular: Vectors,
+}
+
+impl Surfaces {
+    /// The indices of the lanes in use, as [`RayPacket::lanes`].
+    fn lanes(&self) -> std::ops::Range<usize> {
+        0..self.len.min(PACKET)
+    }
+
+    fn new() -> Self {
+        Self {
+            len: 0,
+            index: [0; PACKET],
+            point: Vectors::ZERO,
+            normal: Vectors::ZERO,
+            to_eye: Vectors::ZERO,
+            own_plane: [None; PACKET],
+            ka: Vectors::ZERO,
+            kd: Vectors::ZERO,
+            ks: Vectors::ZERO,
+            ke: Vectors::ZERO,
+            ns: [0.0; PACKET],
+            illumination: [Illumination::Full; PACKET],
+            takes_light: Mask::NONE,
+            has_specular: Mask::NONE,
+            mirror: [false; PACKET],
+        }
+    }
+
+    /// Adds the hit `index` of a ray on a sphere or plane whose outward normal there is
+    /// `outward`.
+    fn push(
+        &mut self,
+        scene: &Scene,
+        index: usize,
+        ray: &Ray,
+        hit: &Intersection,
+        outward: Vec3,
+        own_plane: Option<u32>,
+    ) {
+        let lane = self.len;
+        self.len += 1;
+        let to_eye = -ray.direction;
+        let sign = if outward.dot(to_eye) < 0.0 { -1.0 } else { 1.0 };
+        self.index[lane] = index;
+        self.point.set(lane, ray.at(hit.t));
+        self.normal.set(lane, sign * outward);
+        self.to_eye.set(lane, to_eye);
+        self.own_plane[lane] = own_plane;
+        let named = &scene.materials[scene.objects[hit.object].material];
+        let material = &named.material;
+        let ka = if named.ka_follows_kd {
+            material.kd
+        } else {
+            material.ka
+        };
+        self.ka.set(lane, ka);
+        self.kd.set(lane, material.kd);
+        self.ks.set(lane, material.ks);
+        self.ke.set(lane, material.ke);
+        self.ns[lane] = material.ns;
+        self.illumination[lane] = material.illumination;
+        self.takes_light
+            .set(lane, material.illumination != Illumination::ColorOnly);
+        self.has_specular.set(
+            lane,
+            material.illumination == Illumination::Full && material.ks != Color::ZERO,
+        );
+        self.mirror[lane] = material.is_mirror();
+    }
+
+    /// Shades the lanes: `render::shade_among` in lanes, writing each total to
+    /// `values[index]`.
+    fn shade(
+        &self,
+        scene: &Scene,
+        hits: &[PrimaryHit],
+        blockers: &[Candidates],
+        (lanes, diffuse, specular): (&mut LightLanes, &mut Vectors, &mut Vectors),
+        stats: &mut RenderStats,
+        values: &mut [Color],
+    ) {
+        *diffuse = Vectors::ZERO;
+        *specular = Vectors::ZERO;
+        for (index, light) in scene.lights.iter().enumerate() {
+            self.incidence(scene, light, lanes);
+            self.specular_factors(scene, lanes);
+            self.light_terms(light, lanes);
+            if scene.settings.shadows && light.casts_shadows() {
+                let candidates = blockers.get(index).unwrap_or(&Candidates::All);
+                self.shadows(scene, light, candidates, stats, lanes);
+            }
+            let zero = f64x4::ZERO;
+            for c in chunks(self.len) {
+                let lit = lanes.lit.0[c];
+                let (dx, dy, dz) = diffuse.chunk(c);
+                let (lx, ly, lz) = lanes.diffuse.chunk(c);
+                diffuse.set_chunk(
+                    c,
+                    (
+                        dx + lit.select(lx, zero),
+                        dy + lit.select(ly, zero),
+                        dz + lit.select(lz, zero),
+                    ),
+                );
+                let (sx, sy, sz) = specular.chunk(c);
+                let (lx, ly, lz) = lanes.specular.chunk(c);
+                specular.set_chunk(
+                    c,
+                    (
+                        sx + lit.select(lx, zero),
+                        sy + lit.select(ly, zero),
+                        sz + lit.select(lz, zero),
+                    ),
+                );
+            }
+        }
+        // `I = ke + ka·Ia + Σ diffuse + Σ specular + kr·I_mirror` (`shading::Terms::total`),
+        // where `illum 0` is colour only: `I = kd`, carried as the emission.
+        let zero = f64x4::ZERO;
+        let ambient = (
+            f64x4::splat(scene.ambient.x),
+            f64x4::splat(scene.ambient.y),
+            f64x4::splat(scene.ambient.z),
+        );
+        for c in chunks(self.len) {
+            let takes_light = self.takes_light.0[c];
+            let (ka, kd, ke) = (self.ka.chunk(c), self.kd.chunk(c), self.ke.chunk(c));
+            let (d, s) = (diffuse.chunk(c), specular.chunk(c));
+            let channel = |ka: f64x4, kd: f64x4, ke: f64x4, ia: f64x4, d: f64x4, s: f64x4| {
+                let emission = takes_light.select(ke, kd);
+                let ambient = takes_light.select(ka * ia, zero);
+                saturate(emission + ambient + d + s + zero)
+            };
+            let total = (
+                channel(ka.0, kd.0, ke.0, ambient.0, d.0, s.0),
+                channel(ka.1, kd.1, ke.1, ambient.1, d.1, s.1),
+                channel(ka.2, kd.2, ke.2, ambient.2, d.2, s.2),
+            );
+            for k in 0..WIDTH {
+                if self.in_use(c) & (1 << k) != 0 {
+                    values[self.index[c * WIDTH + k]] = lane_of(total, k);
+                }
+            }
+        }
+        if scene.settings.max_depth > 0 {
+            for lane in self.lanes().filter(|&lane| self.mirror[lane]) {
+                let index = self.index[lane];
+                let (ray, Some(hit)) = &hits[index] else {
+                    continue;
+                };
+                let material = self.material(lane);
+                let surface = render::surface_point(scene, ray, hit);
+                let terms = Terms {
+                    diffuse: diffuse.get(lane),
+                    specular: specular.get(lane),
+                    mirror: render::mirror_term(scene, &surface, 0, stats),
+                    ..Terms::unlit(&material, scene.ambient)
+                };
+                values[index] = terms.total();
+            }
+        }
+    }
+
+    /// The material of a lane, as `render::surface_point` makes it (`kr` aside: mirrors are
+    /// traced from the hit itself).
+    fn material(&self, lane: usize) -> Material {
+        Material {
+            ka: self.ka.get(lane),
+            kd: self.kd.get(lane),
+            ks: self.ks.get(lane),
+            ns: self.ns[lane],
+            kr: Color::ZERO,
+            ke: self.ke.get(lane),
+            illumination: self.illumination[lane],
+        }
+    }
+
+    /// `L`, `f·c` and `N·L` of `light` at every lane, and which lanes it lights at all:
+    /// `Light::incidence` and `render::faces_light` in lanes.
+    fn incidence(&self, scene: &Scene, light: &Light, lanes: &mut LightLanes) {
+        let zero = f64x4::ZERO;
+        let (position, attenuation) = match light {
+            Light::Directional(sun) => {
+                let l = -sun.direction;
+                let l = (f64x4::splat(l.x), f64x4::splat(l.y), f64x4::splat(l.z));
+                for c in chunks(self.len) {
+                    let n_dot_l = dot(self.normal.chunk(c), l);
+                    lanes.to_light.set_chunk(c, l);
+                    lanes.scale.0[c] = f64x4::ONE;
+                    lanes.n_dot_l.0[c] = n_dot_l;
+                    lanes.lit.0[c] = n_dot_l.simd_gt(zero) & self.takes_light.0[c];
+                }
+                return;
+            }
+            Light::Point(point) => (point.position, point.attenuation),
+            Light::Spot(spot) => (spot.position, spot.attenuation),
+        };
+        let attenuated = attenuation != crate::light::Attenuation::default();
+        let offset = f64x4::splat(scene.ray_offset());
+        let constant = f64x4::splat(attenuation.constant);
+        let linear = f64x4::splat(attenuation.linear);
+        let quadratic = f64x4::splat(attenuation.quadratic);
+        for c in chunks(self.len) {
+            let p = self.point.chunk(c);
+            let x = f64x4::splat(position.x) - p.0;
+            let y = f64x4::splat(position.y) - p.1;
+            let z = f64x4::splat(position.z) - p.2;
+            let distance = (x * x + y * y + z * z).sqrt();
+            let l = (x / distance, y / distance, z / distance);
+            let factor = if attenuated {
+                let denominator = constant + linear * distance + quadratic * distance * distance;
+                min(f64x4::ONE / denominator, f64x4::ONE)
+            } else {
+                f64x4::ONE
+            };
+            let n_dot_l = dot(self.normal.chunk(c), l);
+            let in_tangent_plane = distance.is_finite() & (distance * n_dot_l).simd_le(offset);
+            lanes.to_light.set_chunk(c, l);
+            lanes.scale.0[c] = factor;
+            lanes.n_dot_l.0[c] = n_dot_l;
+            lanes.lit.0[c] = distance.simd_gt(zero)
+                & n_dot_l.simd_gt(zero)
+                & !in_tangent_plane
+                & self.takes_light.0[c];
+        }
+        if let Light::Spot(spot) = light {
+            for i in self.lanes() {
+                if lanes.lit.is_set(i) {
+                    let scale = lanes.scale.get(i) * spot.cone(lanes.to_light.get(i));
+                    lanes.scale.set(i, scale);
+                }
+            }
+        }
+    }
+
+    /// `spec_l` at the lit lanes whose material has a specular term (`shading::phong_specular`
+    /// or `shading::blinn_phong_specular`); 0 elsewhere.
+    fn specular_factors(&self, scene: &Scene, lanes: &mut LightLanes) {
+        let zero = f64x4::ZERO;
+        let far_viewer = scene.far_viewer_direction();
+        let far = (
+            f64x4::splat(far_viewer.x),
+            f64x4::splat(far_viewer.y),
+            f64x4::splat(far_viewer.z),
+        );
+        for c in chunks(self.len) {
+            let v = match scene.settings.viewer {
+                Viewer::Local => self.to_eye.chunk(c),
+                Viewer::Infinite => far,
+            };
+            let wanted = lanes.lit.0[c] & self.has_specular.0[c];
+            let (n, l) = (self.normal.chunk(c), lanes.to_light.chunk(c));
+            match scene.settings.model {
+                SpecularModel::Phong => {
+                    // `R = 2(N·L)N − L` and `V·R` in lanes, then the powers one by one.
+                    let twice_n_dot_l = f64x4::splat(2.0) * lanes.n_dot_l.0[c];
+                    let r = (
+                        twice_n_dot_l * n.0 - l.0,
+                        twice_n_dot_l * n.1 - l.1,
+                        twice_n_dot_l * n.2 - l.2,
+                    );
+                    let v_dot_r = dot(v, r);
+                    let wanted = wanted & v_dot_r.simd_gt(zero);
+                    let mut spec = min(v_dot_r, f64x4::ONE).to_array();
+                    for (k, spec) in spec.iter_mut().enumerate() {
+                        *spec = if wanted.to_bitmask() & (1 << k) != 0 {
+                            spec.powf(self.ns[c * WIDTH + k])
+                        } else {
+                            0.0
+                        };
+                    }
+                    lanes.spec.0[c] = f64x4::from(spec);
+                }
+                SpecularModel::BlinnPhong => {
+                    let mut spec = [0.0; WIDTH];
+                    for (k, spec) in spec.iter_mut().enumerate() {
+                        if wanted.to_bitmask() & (1 << k) != 0 {
+                            let (n, l, v) = (lane_of(n, k), lane_of(l, k), lane_of(v, k));
+                            *spec = blinn_phong_specular(n, l, v, self.ns[c * WIDTH + k]);
+                        }
+                    }
+                    lanes.spec.0[c] = f64x4::from(spec);
+                }
+            }
+        }
+    }
+
+    /// `f·c·Il·kd·max(N·L, 0)` and `f·c·Il·ks·spec` at every lane, saturated
+    /// (`shading::light_terms` with `s = 1`); a lane whose terms are both 0 is not lit.
+    fn light_terms(&self, light: &Light, lanes: &mut LightLanes) {
+        let intensity = match light {
+            Light::Point(point) => point.intensity,
+            Light::Directional(sun) => sun.intensity,
+            Light::Spot(spot) => spot.intensity,
+        };
+        let intensity = (
+            f64x4::splat(intensity.x),
+            f64x4::splat(intensity.y),
+            f64x4::splat(intensity.z),
+        );
+        let zero = f64x4::ZERO;
+        for c in chunks(self.len) {
+            // `arriving = f·s·c·Il`, with `f·s = f` for `s = 1`.
+            let scale = lanes.scale.0[c];
+            let arriving = (
+                scale * intensity.0,
+                scale * intensity.1,
+                scale * intensity.2,
+            );
+            let n_dot_l = lanes.n_dot_l.0[c];
+            let (kd, ks) = (self.kd.chunk(c), self.ks.chunk(c));
+            let diffuse = (
+                saturate(arriving.0 * kd.0 * n_dot_l),
+                saturate(arriving.1 * kd.1 * n_dot_l),
+                saturate(arriving.2 * kd.2 * n_dot_l),
+            );
+            let spec = lanes.spec.0[c];
+            let has_spec = spec.simd_gt(zero);
+            let specular = (
+                has_spec.select(saturate(arriving.0 * ks.0 * spec), zero),
+                has_spec.select(saturate(arriving.1 * ks.1 * spec), zero),
+                has_spec.select(saturate(arriving.2 * ks.2 * spec), zero),
+            );
+            let adds_nothing = diffuse.0.simd_eq(zero)
+                & diffuse.1.simd_eq(zero)
+                & diffuse.2.simd_eq(zero)
+                & specular.0.simd_eq(zero)
+                & specular.1.simd_eq(zero)
+                & specular.2.simd_eq(zero);
+            lanes.diffuse.set_chunk(c, diffuse);
+            lanes.specular.set_chunk(c, specular);
+            lanes.lit.0[c] &= !adds_nothing;
+        }
+    }
+
+    /// The lanes of chunk `c` in use, as bits.
+    fn in_use(&self, c: usize) -> u32 {
+        let used = self.len.saturating_sub(c * WIDTH).min(WIDTH);
+        (1 << used) - 1
+    }
+
+    /// Casts a shadow ray from each lit lane towards `light`, testing `candidates`, and
+    /// leaves the lanes it blocks unlit: `render::is_blocked_among` in lanes. Spheres and
+    /// planes are tested in lanes, meshes (and a scene-wide search) one ray at a time.
+    fn shadows(
+        &self,
+        scene: &Scene,
+        light: &Light,
+        candidates: &Candidates,
+        stats: &mut RenderStats,
+        lanes: &mut LightLanes,
+    ) {
+        for c in chunks(self.len) {
+            let lit = lanes.lit.0[c].to_bitmask() & self.in_use(c);
+            stats.shadow_rays += u64::from(lit.count_ones());
+        }
+        if !render::may_block(candidates, None) {
+            return;
+        }
+        let zero = f64x4::ZERO;
+        let offset = f64x4::splat(scene.ray_offset());
+        let position = light.position();
+        for c in chunks(self.len) {
+            let lit = lanes.lit.0[c].to_bitmask() & self.in_use(c);
+            if lit == 0 {
+                continue;
+            }
+            // `render::spawn_ray`: off the surface on the side the ray leaves by.
+            let (n, l, p) = (
+                self.normal.chunk(c),
+                lanes.to_light.chunk(c),
+                self.point.chunk(c),
+            );
+            let side = dot(l, n).simd_ge(zero).select(f64x4::ONE, -f64x4::ONE);
+            let along = side * offset;
+            let origin = (p.0 + along * n.0, p.1 + along * n.1, p.2 + along * n.2);
+            let t_max = match position {
+                Some(position) => {
+                    let to = (
+                        f64x4::splat(position.x) - origin.0,
+                        f64x4::splat(position.y) - origin.1,
+                        f64x4::splat(position.z) - origin.2,
+                    );
+                    dot(to, to).sqrt() - offset
+                }
+                None => f64x4::splat(f64::INFINITY),
+            };
+            let blocked = match candidates {
+                Candidates::Only(objects) => {
+                    let mut blocked = zero;
+                    for &object in objects {
+                        blocked |= match &scene.objects[object as usize].shape {
+                            Shape::Sphere(sphere) => sphere_hits(sphere, origin, l, t_max).0,
+                            Shape::Plane(plane) => {
+                                plane_hits(plane, origin, l, t_max).0 & !self.lying_on(c, object)
+                            }
+                            shape @ Shape::Mesh(_) => one_by_one(lit, |k| {
+                                let ray = Ray::new(lane_of(origin, k), lane_of(l, k));
+                                let t_max = t_max.as_array()[k];
+                                shape.occludes(&ray, Interval::new(0.0, t_max))
+                            }),
+                        };
+                    }
+                    blocked
+                }
+                Candidates::All => one_by_one(lit, |k| {
+                    let ray = Ray::new(lane_of(origin, k), lane_of(l, k));
+                    scene.occluded(&ray, t_max.as_array()[k])
+                }),
+            };
+            let blocked = blocked & t_max.simd_gt(zero);
+            lanes.lit.0[c] &= !blocked;
+        }
+    }
+
+    /// The lanes of chunk `c` whose point lies on the plane `object`, as a mask.
+    fn lying_on(&self, c: usize, object: u32) -> f64x4 {
+        one_by_one(self.in_use(c), |k| {
+            self.own_plane[c * WIDTH + k] == Some(object)
+        })
+    }
+}
+
+/// The vector of lane `k` of three coordinates.
+fn lane_of(v: (f64x4, f64x4, f64x4), k: usize) -> Vec3 {
+    Vec3::new(v.0.as_array()[k], v.1.as_array()[k], v.2.as_array()[k])
+}
+
+/// A mask of the lanes among the bits `lanes` for which `test(lane)` holds.
+fn one_by_one(lanes: u32, mut test: impl FnMut(usize) -> bool) -> f64x4 {
+    let mut mask = [0.0; WIDTH];
+    for (k, lane) in mask.iter_mut().enumerate() {
+        if lanes & (1 << k) != 0 && test(k) {
+            *lane = f64::from_bits(u64::MAX);
+        }
+    }
+    f64x4::from(mask)
+}

@@ -1,0 +1,190 @@
+//! The tile renderer traces and shades its rays in packets (`phong::packet`), several lanes
+//! at once; `render::trace` follows one ray from the camera to its value. The two must agree
+//! to the last bit of every `f64` channel, and cast the same rays, on any valid scene: every
+//! kind of light, both specular models and viewers, `illum` 0, 1 and 2, mirrors, shadows on
+//! and off, both projections, several samples a pixel.
+
+use phong::color::Color;
+use phong::geometry::{Plane, Shape, Sphere};
+use phong::material::{Illumination, Material};
+use phong::math::Vec3;
+use phong::render::{RenderStats, Tile, TileScratch, render_tile, sample_offset, trace};
+use phong::scene::{NamedMaterial, Object, Scene};
+use phong::{Camera, Light};
+use proptest::prelude::*;
+
+mod common;
+
+use common::strategies::{self, color, point_in, random_projection, unit_vector};
+
+fn illumination() -> impl Strategy<Value = Illumination> {
+    prop_oneof![
+        1 => Just(Illumination::ColorOnly),
+        1 => Just(Illumination::NoSpecular),
+        4 => Just(Illumination::Full),
+    ]
+}
+
+/// A material of any `illum`, `ns` up to 1000, mirrors among them, some with `ks = 0`.
+fn material() -> impl Strategy<Value = (Material, bool)> {
+    (
+        strategies::random_material(true, 0.0..1000.0f64),
+        illumination(),
+        any::<bool>(),
+        any::<bool>(),
+    )
+        .prop_map(|(mut material, illumination, dull, follows)| {
+            material.illumination = illumination;
+            if dull {
+                material.ks = Color::ZERO;
+            }
+            (material, follows)
+        })
+}
+
+fn shape() -> impl Strategy<Value = Shape> {
+    prop_oneof![
+        3 => (point_in(3.0), 0.05..1.5f64)
+            .prop_map(|(center, radius)| Shape::Sphere(Sphere { center, radius })),
+        1 => (point_in(3.0), unit_vector())
+            .prop_map(|(point, normal)| Shape::Plane(Plane { point, normal })),
+    ]
+}
+
+fn camera() -> impl Strategy<Value = Camera> {
+    (-2.0..2.0f64, -2.0..2.0f64, 4.0..8.0f64, random_projection()).prop_map(
+        |(x, y, z, projection)| {
+            Camera::look_at(Vec3::new(x, y, z), Vec3::ZERO, Vec3::Y, projection)
+                .expect("the camera looks mostly along −z")
+        },
+    )
+}
+
+/// A scene of up to 15 spheres and planes (one of them, at times, around the whole scene), up to 4 lights of any kind, up to 4 materials.
+fn scene() -> impl Strategy<Value = Scene> {
+    (
+        strategies::random_settings(1..=19, 1..=17, 1..=3, true),
+        camera(),
+        color(0.5),
+        prop::collection::vec(strategies::light_at(point_in(6.0), 0.0..20.0f64), 0..=4),
+        prop::collection::vec(material(), 1..=4),
+        prop::collection::vec((shape(), any::<prop::sample::Index>()), 1..=14),
+        any::<bool>(),
+        prop::option::of((10.0..30.0f64, any::<prop::sample::Index>())),
+    )
+        .prop_map(
+            |(settings, camera, ambient, lights, materials, shapes, light_on_surface, room)| {
+                let mut lights = lights;
+                let mut shapes = shapes;
+                // A sphere around everything, camera and lights included: seen from inside,
+                // where the far root of the quadratic is the hit.
+                if let Some((radius, material)) = room {
+                    let sphere = Sphere {
+                        center: Vec3::new(0.5, -0.25, 1.0),
+                        radius,
+                    };
+                    shapes.push((Shape::Sphere(sphere), material));
+                }
+                // A light exactly on a sphere or a plane: `L` undefined at it, and the rule for
+                // lights in the tangent plane (for a plane, at every point of it).
+                let on_surface = match shapes.first() {
+                    Some((Shape::Sphere(sphere), _)) => {
+                        Some(sphere.center + Vec3::new(sphere.radius, 0.0, 0.0))
+                    }
+                    Some((Shape::Plane(plane), _)) => Some(plane.point),
+                    _ => None,
+                };
+                if let (true, Some(position)) = (light_on_surface, on_surface) {
+                    lights.push(Light::Point(phong::light::PointLight {
+                        position,
+                        intensity: Color::ONE,
+                        attenuation: Default::default(),
+                        shadows: true,
+                    }));
+                }
+                let objects = shapes
+                    .into_iter()
+                    .map(|(shape, index)| Object {
+                        shape,
+                        material: index.index(materials.len()),
+                    })
+                    .collect();
+                let materials = materials
+                    .into_iter()
+                    .enumerate()
+                    .map(|(i, (material, follows))| NamedMaterial {
+                        ka_follows_kd: follows,
+                        ..NamedMaterial::new(format!("m{i}"), material)
+                    })
+                    .collect();
+                Scene::new(settings, camera, ambient, lights, materials, objects)
+            },
+        )
+}
+
+/// What `render::trace` gives pixel `(x, y)`, ray by ray, and the rays it cast.
+fn traced_pixel(scene: &Scene, x: u32, y: u32, stats: &mut RenderStats) -> Color {
+    let settings = &scene.settings;
+    let mut ray_value = |(dx, dy): (f64, f64)| {
+        let ray = scene.camera.ray_through(
+            f64::from(x) + dx,
+            f64::from(y) + dy,
+            settings.width,
+            settings.height,
+        );
+        stats.primary_rays += 1;
+        trace(scene, &ray, 0, stats)
+    };
+    let samples = settings.samples.max(1);
+    if samples == 1 {
+        return ray_value((0.5, 0.5));
+    }
+    let mut sum = Color::ZERO;
+    for i in 0..samples {
+        sum += ray_value(sample_offset(i));
+    }
+    sum / f64::from(samples)
+}
+
+fn same_bits(a: Color, b: Color) -> bool {
+    a.to_array()
+        .iter()
+        .zip(b.to_array())
+        .all(|(a, b)| a.to_bits() == b.to_bits())
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn packets_give_every_pixel_of_one_ray_at_a_time(scene in scene()) {
+        let settings = &scene.settings;
+        let mut scratch = TileScratch::default();
+        let mut packet_stats = RenderStats::default();
+        let mut traced_stats = RenderStats::default();
+        // Tiles of 8 × 8 as the renderer makes them, and one odd tile that is not square.
+        let mut tiles = Vec::new();
+        for y0 in (0..settings.height).step_by(8) {
+            for x0 in (0..settings.width).step_by(8) {
+                tiles.push(Tile {
+                    x0,
+                    y0,
+                    width: 8.min(settings.width - x0),
+                    height: 8.min(settings.height - y0),
+                });
+            }
+        }
+        tiles.push(Tile { x0: 0, y0: 0, width: settings.width, height: 1 });
+        for tile in &tiles {
+            let mut failure = None;
+            render_tile(&scene, tile, &mut scratch, &mut packet_stats, |x, y, value| {
+                let expected = traced_pixel(&scene, x, y, &mut traced_stats);
+                if failure.is_none() && !same_bits(value, expected) {
+                    failure = Some(format!("pixel ({x}, {y}): {value:?} against {expected:?}"));
+                }
+            });
+            prop_assert!(failure.is_none(), "{}", failure.unwrap_or_default());
+        }
+        prop_assert_eq!(packet_stats, traced_stats);
+    }
+}
