@@ -350,6 +350,10 @@ fn sphere_hits(
     let receding = c.simd_gt(zero) & b.simd_gt(zero);
     let off_axis = (oc.0 - b * d.0, oc.1 - b * d.1, oc.2 - b * d.2);
     let discriminant = radius * radius - dot(off_axis, off_axis);
+    // Most rays of a packet pass most spheres by: then the root and the division are not needed.
+    if (receding | discriminant.simd_lt(zero)).all() {
+        return (zero, zero);
+    }
     let root = discriminant.sqrt();
     let q = b.simd_gt(zero).select(-b - root, -b + root);
     let (t_a, t_b) = (c / q, q);
