@@ -2,10 +2,11 @@
 //! at once; `render::trace` follows one ray from the camera to its value. The two must agree
 //! to the last bit of every `f64` channel, and cast the same rays, on any valid scene: every
 //! kind of light, both specular models and viewers, `illum` 0, 1 and 2, mirrors, shadows on
-//! and off, both projections, several samples a pixel.
+//! and off, both projections, several samples a pixel, meshes among the spheres and planes.
 
 use phong::color::Color;
-use phong::geometry::{Plane, Shape, Sphere};
+use phong::geometry::mesh::{Mesh, MeshShading, icosphere};
+use phong::geometry::{Plane, Shape, Sphere, Transform};
 use phong::material::{Illumination, Material};
 use phong::math::Vec3;
 use phong::render::{RenderStats, Tile, TileScratch, render_tile, sample_offset, trace};
@@ -42,12 +43,29 @@ fn material() -> impl Strategy<Value = (Material, bool)> {
         })
 }
 
+/// A sphere, a plane or (rarely) a mesh: an icosphere of 80 triangles in any of the three
+/// shading modes, whose hits and shadows take the one-ray path inside the packets.
 fn shape() -> impl Strategy<Value = Shape> {
+    let shading = prop_oneof![
+        Just(MeshShading::Flat),
+        Just(MeshShading::Phong),
+        Just(MeshShading::Gouraud),
+    ];
     prop_oneof![
-        3 => (point_in(3.0), 0.05..1.5f64)
+        6 => (point_in(3.0), 0.05..1.5f64)
             .prop_map(|(center, radius)| Shape::Sphere(Sphere { center, radius })),
-        1 => (point_in(3.0), unit_vector())
+        2 => (point_in(3.0), unit_vector())
             .prop_map(|(point, normal)| Shape::Plane(Plane { point, normal })),
+        1 => (point_in(3.0), 0.2..1.5f64, shading).prop_map(|(center, size, shading)| {
+            let transform = Transform {
+                scale: Vec3::splat(size),
+                rotate_degrees: Vec3::new(10.0, 20.0, 30.0),
+                translate: center,
+            };
+            let (mesh, _) = Mesh::build(&icosphere(1), &transform, shading, |_| 0, false)
+                .expect("an icosphere is a valid mesh");
+            Shape::Mesh(Box::new(mesh))
+        }),
     ]
 }
 
@@ -71,11 +89,34 @@ fn scene() -> impl Strategy<Value = Scene> {
         prop::collection::vec((shape(), any::<prop::sample::Index>()), 1..=14),
         any::<bool>(),
         prop::option::of((10.0..30.0f64, any::<prop::sample::Index>())),
+        prop::bool::weighted(0.1),
     )
         .prop_map(
-            |(settings, camera, ambient, lights, materials, shapes, light_on_surface, room)| {
+            |(
+                settings,
+                camera,
+                ambient,
+                lights,
+                materials,
+                shapes,
+                light_on_surface,
+                room,
+                crowd,
+            )| {
                 let mut lights = lights;
                 let mut shapes = shapes;
+                // More objects than culling keeps lists for: every ray asks the scene's BVH.
+                if crowd {
+                    let material = shapes[0].1;
+                    for i in 0..70 {
+                        let (x, z) = (f64::from(i % 10) - 4.5, f64::from(i / 10) - 3.0);
+                        let sphere = Sphere {
+                            center: Vec3::new(0.6 * x, -1.0, 0.6 * z),
+                            radius: 0.2,
+                        };
+                        shapes.push((Shape::Sphere(sphere), material));
+                    }
+                }
                 // A sphere around everything, camera and lights included: seen from inside,
                 // where the far root of the quadratic is the hit.
                 if let Some((radius, material)) = room {
