@@ -125,6 +125,38 @@ fn saturate(channel: f64x4) -> f64x4 {
     min(channel, f64x4::splat(f64::MAX))
 }
 
+/// Whether a term of the equation at a sphere or plane of `scene` can come near the largest
+/// finite `f64`, so that [`saturate`] can change it. No term exceeds
+/// `ke + ka·Ia + Σ_l Il·(kd + ks)` (the factors `f`, `c`, `N·L` and `spec` are at most 1), so
+/// with the largest coefficient `k` every term is below `k·(1 + max Ia + Σ_l max Il)`: when
+/// that is far below `f64::MAX`, as in any ordinary scene, saturating is the identity and is
+/// skipped.
+fn may_saturate(scene: &Scene) -> bool {
+    let largest = |color: Color| color.max_element();
+    let lights: f64 = scene
+        .lights
+        .iter()
+        .map(|light| match light {
+            Light::Point(point) => largest(point.intensity),
+            Light::Directional(sun) => largest(sun.intensity),
+            Light::Spot(spot) => largest(spot.intensity),
+        })
+        .sum();
+    let coefficient = scene
+        .materials
+        .iter()
+        .map(|named| {
+            let m = &named.material;
+            largest(m.ka)
+                .max(largest(m.kd))
+                .max(largest(m.ks))
+                .max(largest(m.ke))
+        })
+        .fold(0.0, f64::max);
+    let bound = coefficient * (1.0 + largest(scene.ambient) + lights);
+    bound.is_nan() || bound >= 1e300
+}
+
 /// The arrays of a packet's stages, made once per thread and reused for every tile: at some
 /// 20 KB, zeroing them for each tile cost more than the work done in them.
 pub struct Workspace {
@@ -604,39 +636,25 @@ impl Surfaces {
         stats: &mut RenderStats,
         values: &mut [Color],
     ) {
+        let saturating = may_saturate(scene);
         *diffuse = Vectors::ZERO;
         *specular = Vectors::ZERO;
         for (index, light) in scene.lights.iter().enumerate() {
             self.incidence(scene, light, lanes);
             self.specular_factors(scene, lanes);
-            self.light_terms(light, lanes);
+            self.light_terms(light, saturating, lanes);
             if scene.settings.shadows && light.casts_shadows() {
                 let candidates = blockers.get(index).unwrap_or(&Candidates::All);
                 self.shadows(scene, light, candidates, stats, lanes);
             }
-            let zero = f64x4::ZERO;
             for c in chunks(self.len) {
                 let lit = lanes.lit.0[c];
                 let (dx, dy, dz) = diffuse.chunk(c);
                 let (lx, ly, lz) = lanes.diffuse.chunk(c);
-                diffuse.set_chunk(
-                    c,
-                    (
-                        dx + lit.select(lx, zero),
-                        dy + lit.select(ly, zero),
-                        dz + lit.select(lz, zero),
-                    ),
-                );
+                diffuse.set_chunk(c, (dx + (lx & lit), dy + (ly & lit), dz + (lz & lit)));
                 let (sx, sy, sz) = specular.chunk(c);
                 let (lx, ly, lz) = lanes.specular.chunk(c);
-                specular.set_chunk(
-                    c,
-                    (
-                        sx + lit.select(lx, zero),
-                        sy + lit.select(ly, zero),
-                        sz + lit.select(lz, zero),
-                    ),
-                );
+                specular.set_chunk(c, (sx + (lx & lit), sy + (ly & lit), sz + (lz & lit)));
             }
         }
         // `I = ke + ka·Ia + Σ diffuse + Σ specular + kr·I_mirror` (`shading::Terms::total`),
@@ -653,8 +671,9 @@ impl Surfaces {
             let (d, s) = (diffuse.chunk(c), specular.chunk(c));
             let channel = |ka: f64x4, kd: f64x4, ke: f64x4, ia: f64x4, d: f64x4, s: f64x4| {
                 let emission = takes_light.select(ke, kd);
-                let ambient = takes_light.select(ka * ia, zero);
-                saturate(emission + ambient + d + s + zero)
+                let ambient = (ka * ia) & takes_light;
+                let total = emission + ambient + d + s + zero;
+                if saturating { saturate(total) } else { total }
             };
             let total = (
                 channel(ka.0, kd.0, ke.0, ambient.0, d.0, s.0),
@@ -812,7 +831,8 @@ impl Surfaces {
 
     /// `f·c·Il·kd·max(N·L, 0)` and `f·c·Il·ks·spec` at every lane, saturated
     /// (`shading::light_terms` with `s = 1`); a lane whose terms are both 0 is not lit.
-    fn light_terms(&self, light: &Light, lanes: &mut LightLanes) {
+    fn light_terms(&self, light: &Light, saturating: bool, lanes: &mut LightLanes) {
+        let saturate = |x: f64x4| if saturating { saturate(x) } else { x };
         let intensity = match light {
             Light::Point(point) => point.intensity,
             Light::Directional(sun) => sun.intensity,
@@ -842,9 +862,9 @@ impl Surfaces {
             let spec = lanes.spec.0[c];
             let has_spec = spec.simd_gt(zero);
             let specular = (
-                has_spec.select(saturate(arriving.0 * ks.0 * spec), zero),
-                has_spec.select(saturate(arriving.1 * ks.1 * spec), zero),
-                has_spec.select(saturate(arriving.2 * ks.2 * spec), zero),
+                saturate(arriving.0 * ks.0 * spec) & has_spec,
+                saturate(arriving.1 * ks.1 * spec) & has_spec,
+                saturate(arriving.2 * ks.2 * spec) & has_spec,
             );
             let adds_nothing = diffuse.0.simd_eq(zero)
                 & diffuse.1.simd_eq(zero)

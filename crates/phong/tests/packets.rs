@@ -78,7 +78,37 @@ fn camera() -> impl Strategy<Value = Camera> {
     )
 }
 
-/// A scene of up to 15 spheres and planes (one of them, at times, around the whole scene), up to 4 lights of any kind, up to 4 materials.
+/// The unusual cases a random scene may have, each now and then.
+#[derive(Clone, Debug)]
+struct Extras {
+    /// A light exactly on the first object, if it is a sphere or a plane.
+    light_on_surface: bool,
+    /// A sphere of this radius around everything, camera and lights included.
+    room: Option<(f64, prop::sample::Index)>,
+    /// Seventy small spheres: more objects than culling keeps lists for.
+    crowd: bool,
+    /// Every light's intensity and the ambient intensity at the largest finite `f64`, or
+    /// every light's times `1e300`: terms and sums that saturate there.
+    huge: Option<bool>,
+}
+
+fn extras() -> impl Strategy<Value = Extras> {
+    (
+        any::<bool>(),
+        prop::option::of((10.0..30.0f64, any::<prop::sample::Index>())),
+        prop::bool::weighted(0.1),
+        prop::option::weighted(0.15, any::<bool>()),
+    )
+        .prop_map(|(light_on_surface, room, crowd, huge)| Extras {
+            light_on_surface,
+            room,
+            crowd,
+            huge,
+        })
+}
+
+/// A scene of up to 14 spheres, planes and meshes and up to 4 lights of any kind, with up to
+/// 4 materials, and now and then one of the [`Extras`].
 fn scene() -> impl Strategy<Value = Scene> {
     (
         strategies::random_settings(1..=19, 1..=17, 1..=3, true),
@@ -87,44 +117,28 @@ fn scene() -> impl Strategy<Value = Scene> {
         prop::collection::vec(strategies::light_at(point_in(6.0), 0.0..20.0f64), 0..=4),
         prop::collection::vec(material(), 1..=4),
         prop::collection::vec((shape(), any::<prop::sample::Index>()), 1..=14),
-        any::<bool>(),
-        prop::option::of((10.0..30.0f64, any::<prop::sample::Index>())),
-        prop::bool::weighted(0.1),
+        extras(),
     )
         .prop_map(
-            |(
-                settings,
-                camera,
-                ambient,
-                lights,
-                materials,
-                shapes,
-                light_on_surface,
-                room,
-                crowd,
-            )| {
-                let mut lights = lights;
-                let mut shapes = shapes;
-                // More objects than culling keeps lists for: every ray asks the scene's BVH.
-                if crowd {
-                    let material = shapes[0].1;
-                    for i in 0..70 {
-                        let (x, z) = (f64::from(i % 10) - 4.5, f64::from(i / 10) - 3.0);
-                        let sphere = Sphere {
-                            center: Vec3::new(0.6 * x, -1.0, 0.6 * z),
-                            radius: 0.2,
+            |(settings, camera, mut ambient, mut lights, materials, mut shapes, extras)| {
+                if let Some(largest) = extras.huge {
+                    let brighter = |intensity: &mut Color| {
+                        *intensity = if largest {
+                            Color::splat(f64::MAX)
+                        } else {
+                            *intensity * 1e300
                         };
-                        shapes.push((Shape::Sphere(sphere), material));
-                    }
-                }
-                // A sphere around everything, camera and lights included: seen from inside,
-                // where the far root of the quadratic is the hit.
-                if let Some((radius, material)) = room {
-                    let sphere = Sphere {
-                        center: Vec3::new(0.5, -0.25, 1.0),
-                        radius,
                     };
-                    shapes.push((Shape::Sphere(sphere), material));
+                    for light in &mut lights {
+                        match light {
+                            Light::Point(point) => brighter(&mut point.intensity),
+                            Light::Directional(sun) => brighter(&mut sun.intensity),
+                            Light::Spot(spot) => brighter(&mut spot.intensity),
+                        }
+                    }
+                    if largest {
+                        ambient = Color::splat(f64::MAX);
+                    }
                 }
                 // A light exactly on a sphere or a plane: `L` undefined at it, and the rule for
                 // lights in the tangent plane (for a plane, at every point of it).
@@ -135,13 +149,32 @@ fn scene() -> impl Strategy<Value = Scene> {
                     Some((Shape::Plane(plane), _)) => Some(plane.point),
                     _ => None,
                 };
-                if let (true, Some(position)) = (light_on_surface, on_surface) {
+                if let (true, Some(position)) = (extras.light_on_surface, on_surface) {
                     lights.push(Light::Point(phong::light::PointLight {
                         position,
                         intensity: Color::ONE,
                         attenuation: Default::default(),
                         shadows: true,
                     }));
+                }
+                if extras.crowd {
+                    let material = shapes[0].1;
+                    for i in 0..70 {
+                        let (x, z) = (f64::from(i % 10) - 4.5, f64::from(i / 10) - 3.0);
+                        let sphere = Sphere {
+                            center: Vec3::new(0.6 * x, -1.0, 0.6 * z),
+                            radius: 0.2,
+                        };
+                        shapes.push((Shape::Sphere(sphere), material));
+                    }
+                }
+                // Seen from inside, where the far root of the quadratic is the hit.
+                if let Some((radius, material)) = extras.room {
+                    let sphere = Sphere {
+                        center: Vec3::new(0.5, -0.25, 1.0),
+                        radius,
+                    };
+                    shapes.push((Shape::Sphere(sphere), material));
                 }
                 let objects = shapes
                     .into_iter()
