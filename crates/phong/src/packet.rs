@@ -2,16 +2,20 @@
 //!
 //! [`crate::render`] follows one ray at a time from the camera to its pixel. This module takes
 //! the same path with up to [`PACKET`] rays at once, kept as arrays of coordinates (one array
-//! for the `x` of every ray, one for the `y`, …): the camera makes all the primary rays, each
-//! object the tile may see is tested against all of them, and the equation is evaluated one
-//! light at a time for all the hits. Each stage is a loop over the lanes with no calls and no
-//! branches that cannot become selects, which the compiler turns into SIMD instructions. What
-//! does not fit that mould stays scalar, lane by lane, with the one-ray code: powers, shadow
-//! rays that have objects to test, mirrors, hits on meshes.
+//! for the `x` of every ray, one for the `y`, …) in SIMD values of four lanes
+//! ([`wide::f64x4`]: two SSE2 instructions on any x86-64). The camera makes all the primary
+//! rays, each sphere and plane the tile may see is tested against all of them, and the
+//! equation is evaluated one light at a time for all the hits on spheres and planes, shadow
+//! rays included. What does not fit lanes stays scalar, lane by lane, with the one-ray code:
+//! powers, spot cones, Blinn-Phong's halfway vector, meshes (their hits and their shadow
+//! tests), mirrors.
 //!
 //! Every lane computes exactly the operations of the one-ray path, in the same order (each
-//! function names the one it follows), so the image is the same bit for bit; the tests below
-//! compare the two on random scenes.
+//! function names the one it follows): `+ − × ÷ √` round the same in a SIMD lane as in a
+//! scalar register, and Rust never fuses a multiply and an add. So the image is the same bit
+//! for bit; `tests/packets.rs` compares the two on random scenes. The lanes of the last SIMD
+//! value past a packet's length hold stale numbers: they are computed with the others and
+//! never read.
 
 use crate::camera::Projection;
 use crate::color::Color;
@@ -224,7 +228,8 @@ impl RayPacket {
         0..self.len.min(PACKET)
     }
 
-    /// Lanes of chunk `c` whose ray met the object with `met` set now meet `object`.
+    /// The lanes of chunk `c` set in `met` now meet `object`, a sphere or a plane (no
+    /// triangle, no barycentric weights: `ShapeHit`'s for them).
     fn record(&mut self, c: usize, met: f64x4, object: u32) {
         let bits = met.to_bitmask();
         if bits == 0 {
@@ -232,7 +237,10 @@ impl RayPacket {
         }
         for k in 0..WIDTH {
             if bits & (1 << k) != 0 {
-                self.object[c * WIDTH + k] = object;
+                let lane = c * WIDTH + k;
+                self.object[lane] = object;
+                self.primitive[lane] = 0;
+                self.barycentric[lane] = [0.0; 3];
             }
         }
     }
