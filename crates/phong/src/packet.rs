@@ -228,8 +228,7 @@ impl RayPacket {
         0..self.len.min(PACKET)
     }
 
-    /// The lanes of chunk `c` set in `met` now meet `object`, a sphere or a plane (no
-    /// triangle, no barycentric weights: `ShapeHit`'s for them).
+    /// The lanes of chunk `c` set in `met` now meet `object`, a sphere or a plane.
     fn record(&mut self, c: usize, met: f64x4, object: u32) {
         let bits = met.to_bitmask();
         if bits == 0 {
@@ -237,10 +236,7 @@ impl RayPacket {
         }
         for k in 0..WIDTH {
             if bits & (1 << k) != 0 {
-                let lane = c * WIDTH + k;
-                self.object[lane] = object;
-                self.primitive[lane] = 0;
-                self.barycentric[lane] = [0.0; 3];
+                self.object[c * WIDTH + k] = object;
             }
         }
     }
@@ -308,6 +304,8 @@ fn trace_packet(
     }
     for lane in rays.lanes() {
         let ray = Ray::new(rays.origin.get(lane), rays.direction.get(lane));
+        // The triangle fields mean something for a mesh only (a sphere's or a plane's may
+        // hold a farther mesh hit's), as `Intersection` says.
         let hit = (rays.object[lane] != NO_OBJECT).then(|| Intersection {
             t: rays.t.get(lane),
             object: rays.object[lane] as usize,
