@@ -4,19 +4,19 @@
 //! kind of light, both specular models and viewers, `illum` 0, 1 and 2, mirrors, shadows on
 //! and off, both projections, several samples a pixel, meshes among the spheres and planes.
 
+use phong::Light;
 use phong::color::Color;
 use phong::geometry::mesh::{Mesh, MeshShading, icosphere};
 use phong::geometry::{Plane, Shape, Sphere, Transform};
 use phong::material::{Illumination, Material};
 use phong::math::Vec3;
 use phong::render::{RenderStats, Tile, TileScratch, render_tile, sample_offset, trace};
-use phong::scene::{NamedMaterial, Object, Scene};
-use phong::{Camera, Light};
+use phong::scene::{NamedMaterial, Scene};
 use proptest::prelude::*;
 
 mod common;
 
-use common::strategies::{self, color, point_in, random_projection, unit_vector};
+use common::strategies::{self, color, point_in, unit_vector};
 
 fn illumination() -> impl Strategy<Value = Illumination> {
     prop_oneof![
@@ -69,15 +69,6 @@ fn shape() -> impl Strategy<Value = Shape> {
     ]
 }
 
-fn camera() -> impl Strategy<Value = Camera> {
-    (-2.0..2.0f64, -2.0..2.0f64, 4.0..8.0f64, random_projection()).prop_map(
-        |(x, y, z, projection)| {
-            Camera::look_at(Vec3::new(x, y, z), Vec3::ZERO, Vec3::Y, projection)
-                .expect("the camera looks mostly along −z")
-        },
-    )
-}
-
 /// The unusual cases a random scene may have, each now and then.
 #[derive(Clone, Debug)]
 struct Extras {
@@ -112,7 +103,7 @@ fn extras() -> impl Strategy<Value = Extras> {
 fn scene() -> impl Strategy<Value = Scene> {
     (
         strategies::random_settings(1..=19, 1..=17, 1..=3, true),
-        camera(),
+        strategies::camera_towards_origin(),
         color(0.5),
         prop::collection::vec(strategies::light_at(point_in(6.0), 0.0..20.0f64), 0..=4),
         prop::collection::vec(material(), 1..=4),
@@ -176,13 +167,7 @@ fn scene() -> impl Strategy<Value = Scene> {
                     };
                     shapes.push((Shape::Sphere(sphere), material));
                 }
-                let objects = shapes
-                    .into_iter()
-                    .map(|(shape, index)| Object {
-                        shape,
-                        material: index.index(materials.len()),
-                    })
-                    .collect();
+                let objects = strategies::objects_of(shapes, materials.len());
                 let materials = materials
                     .into_iter()
                     .enumerate()

@@ -21,9 +21,7 @@ use proptest::test_runner::TestCaseError;
 
 mod common;
 use common::render_scene;
-use common::strategies::{
-    self, color, point_in, random_attenuation, random_projection, unit_vector,
-};
+use common::strategies::{self, color, point_in, random_attenuation, unit_vector};
 
 // ---------------------------------------------------------------------------------------
 // Strategies
@@ -49,17 +47,6 @@ fn random_shape() -> impl Strategy<Value = Shape> {
     ]
 }
 
-/// A camera 4 to 8 units along +z from the origin, looking at it: `up = (0, 1, 0)` is never
-/// along its view.
-fn random_camera() -> impl Strategy<Value = Camera> {
-    (-2.0..2.0f64, -2.0..2.0f64, 4.0..8.0f64, random_projection()).prop_map(
-        |(x, y, z, projection)| {
-            Camera::look_at(Vec3::new(x, y, z), Vec3::ZERO, Vec3::Y, projection)
-                .expect("the camera looks mostly along −z")
-        },
-    )
-}
-
 /// The settings of an image up to 5 × 4 with up to 3 samples a pixel and mirrors to depth 3.
 fn random_settings() -> impl Strategy<Value = RenderSettings> {
     strategies::random_settings(1..=5, 1..=4, 1..=3, true)
@@ -69,20 +56,14 @@ fn random_settings() -> impl Strategy<Value = RenderSettings> {
 fn random_scene(mirrors: bool) -> impl Strategy<Value = Scene> {
     (
         random_settings(),
-        random_camera(),
+        strategies::camera_towards_origin(),
         color(0.5),
         prop::collection::vec(random_light(), 1..=3),
         prop::collection::vec(random_material(mirrors), 1..=3),
         prop::collection::vec((random_shape(), any::<prop::sample::Index>()), 1..=4),
     )
         .prop_map(|(settings, camera, ambient, lights, materials, shapes)| {
-            let objects = shapes
-                .into_iter()
-                .map(|(shape, index)| Object {
-                    shape,
-                    material: index.index(materials.len()),
-                })
-                .collect();
+            let objects = strategies::objects_of(shapes, materials.len());
             let materials = materials
                 .into_iter()
                 .enumerate()

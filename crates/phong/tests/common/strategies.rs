@@ -5,12 +5,13 @@
 
 use std::ops::RangeInclusive;
 
-use phong::camera::Projection;
+use phong::camera::{Camera, Projection};
 use phong::color::Color;
+use phong::geometry::Shape;
 use phong::light::{Attenuation, DirectionalLight, Light, PointLight, SpotLight};
 use phong::material::{Illumination, Material};
 use phong::math::Vec3;
-use phong::scene::RenderSettings;
+use phong::scene::{Object, RenderSettings};
 use phong::shading::{SpecularModel, Viewer};
 use proptest::prelude::*;
 
@@ -177,4 +178,26 @@ pub fn random_settings(
                 }
             },
         )
+}
+
+/// A camera 4 to 8 units along +z from the origin, looking at it: `up = (0, 1, 0)` is never
+/// along its view.
+pub fn camera_towards_origin() -> impl Strategy<Value = Camera> {
+    (-2.0..2.0f64, -2.0..2.0f64, 4.0..8.0f64, random_projection()).prop_map(
+        |(x, y, z, projection)| {
+            Camera::look_at(Vec3::new(x, y, z), Vec3::ZERO, Vec3::Y, projection)
+                .expect("the camera looks mostly along −z")
+        },
+    )
+}
+
+/// The objects of `shapes`, each with the material its index picks among `materials`.
+pub fn objects_of(shapes: Vec<(Shape, prop::sample::Index)>, materials: usize) -> Vec<Object> {
+    shapes
+        .into_iter()
+        .map(|(shape, index)| Object {
+            shape,
+            material: index.index(materials),
+        })
+        .collect()
 }
