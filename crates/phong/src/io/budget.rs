@@ -367,8 +367,88 @@ pub(crate) struct ObjCounts {
 /// memory. The block stays under glibc's 128 KiB mmap threshold: freeing a buffer above it
 /// raises the threshold to that buffer's size, and the load that follows then kept 14 MB
 /// more resident on the dragon (111 MB against 98 MB at the render's peak, measured).
+///
+/// With the `parallel` feature, on Unix, a file of at least 8 MiB is counted in two halves
+/// at once, cut at the first line that starts in its second half (the dragon's scan: 27 ms
+/// on one thread).
 fn count_obj_file(file: &Path) -> std::io::Result<ObjCounts> {
-    count_obj(std::fs::File::open(file)?, 64 << 10)
+    count_obj_file_with(file, 8 << 20)
+}
+
+/// [`count_obj_file`], in halves from `parallel_from` bytes on.
+fn count_obj_file_with(file: &Path, parallel_from: u64) -> std::io::Result<ObjCounts> {
+    const BLOCK: usize = 64 << 10;
+    let file = std::fs::File::open(file)?;
+    #[cfg(all(unix, feature = "parallel"))]
+    if file.metadata()?.len() >= parallel_from {
+        let cut = line_start_from(&file, file.metadata()?.len() / 2)?;
+        let (first, second) = rayon::join(
+            || count_obj(Span::new(&file, 0, Some(cut)), BLOCK),
+            // To the end of the file, as the one-thread scan reads it, even if it grew.
+            || count_obj(Span::new(&file, cut, None), BLOCK),
+        );
+        let mut counts = first?;
+        counts.add(second?);
+        return Ok(counts);
+    }
+    let _ = parallel_from;
+    count_obj(file, BLOCK)
+}
+
+/// The offset of the first line of `file` that starts at `offset` or after: just after the
+/// first `\n` at `offset − 1` or later (the file's end if there is none).
+#[cfg(all(unix, feature = "parallel"))]
+fn line_start_from(file: &std::fs::File, offset: u64) -> std::io::Result<u64> {
+    use std::os::unix::fs::FileExt;
+    let Some(mut position) = offset.checked_sub(1) else {
+        return Ok(0);
+    };
+    let mut window = vec![0; 4096];
+    loop {
+        let read = file.read_at(&mut window, position)?;
+        if read == 0 {
+            return Ok(position);
+        }
+        if let Some(newline) = memchr::memchr(b'\n', &window[..read]) {
+            return Ok(position + newline as u64 + 1);
+        }
+        position += read as u64;
+    }
+}
+
+/// The bytes `start..end` of a file (to its end without `end`), read at their offsets, so
+/// that two threads can read one open file at once.
+#[cfg(all(unix, feature = "parallel"))]
+struct Span<'a> {
+    file: &'a std::fs::File,
+    position: u64,
+    end: Option<u64>,
+}
+
+#[cfg(all(unix, feature = "parallel"))]
+impl<'a> Span<'a> {
+    fn new(file: &'a std::fs::File, start: u64, end: Option<u64>) -> Self {
+        Self {
+            file,
+            position: start,
+            end,
+        }
+    }
+}
+
+#[cfg(all(unix, feature = "parallel"))]
+impl std::io::Read for Span<'_> {
+    fn read(&mut self, buffer: &mut [u8]) -> std::io::Result<usize> {
+        use std::os::unix::fs::FileExt;
+        let room = self.end.map_or(buffer.len() as u64, |end| {
+            end.saturating_sub(self.position).min(buffer.len() as u64)
+        });
+        let read = self
+            .file
+            .read_at(&mut buffer[..room as usize], self.position)?;
+        self.position += read as u64;
+        Ok(read)
+    }
 }
 
 /// [`count_obj_file`] over any reader, `block` bytes at a time (more for a longer line).
@@ -758,6 +838,49 @@ mod tests {
             assert_eq!(counts.normals, 1, "block {block}");
             assert_eq!(counts.texcoords, 1, "block {block}");
             assert_eq!(counts.libraries, ["a.mtl"], "block {block}");
+        }
+    }
+
+    #[test]
+    fn an_obj_file_counted_in_halves_counts_as_in_one_pass() {
+        let folder = tempfile::tempdir().unwrap();
+        let path = folder.path().join("halves.obj");
+        let mut text = String::from("mtllib first.mtl\n");
+        for i in 0..200 {
+            text += &format!("v {i} 0 0\nvn 0 0 1\nvt 0.{i} 0\n");
+            if i >= 3 {
+                // Faces of 3 to 6 corners, and blank and comment lines between.
+                let corners: Vec<String> = (0..3 + i % 4).map(|c| (i - c).to_string()).collect();
+                text += &format!("f {}\n\n# {i}\n", corners.join(" "));
+            }
+        }
+        text += "mtllib second.mtl\nf 1 2 3";
+        std::fs::write(&path, &text).unwrap();
+        let whole = count_obj(text.as_bytes(), 1 << 20).unwrap();
+        assert_eq!(whole.libraries, ["first.mtl", "second.mtl"]);
+        // Thresholds up to the file's size take the two-half path, the last one the single
+        // pass.
+        for threshold in [0, 1, text.len() as u64, text.len() as u64 + 1] {
+            let counts = count_obj_file_with(&path, threshold).unwrap();
+            assert_eq!(counts, whole, "threshold {threshold}");
+        }
+        #[cfg(all(unix, feature = "parallel"))]
+        {
+            let file = std::fs::File::open(&path).unwrap();
+            let bytes = text.as_bytes();
+            for offset in 0..=bytes.len() as u64 {
+                let start = line_start_from(&file, offset).unwrap() as usize;
+                // A line start, or the end of a file whose last line has no `\n`.
+                let at_line_start = start == 0 || bytes[start - 1] == b'\n';
+                assert!(at_line_start || start == bytes.len(), "offset {offset}");
+                assert!(start as u64 >= offset, "offset {offset}");
+                let cut = |from: usize| {
+                    let mut counts = count_obj(&bytes[..from], 7).unwrap();
+                    counts.add(count_obj(&bytes[from..], 7).unwrap());
+                    counts
+                };
+                assert_eq!(cut(start), whole, "offset {offset}");
+            }
         }
     }
 
