@@ -6,8 +6,8 @@
 //! while the mesh is loaded, one 4 KiB page fault at a time: 39,000 faults, a fifth of a
 //! second of kernel time on the dragon. Most Linux systems enable transparent huge pages
 //! only where a program asks (`/sys/kernel/mm/transparent_hugepage/enabled` is `madvise`).
-//! Asking for the large blocks makes their faults 2 MiB each, and the BVH's nodes then also
-//! take fewer TLB misses while rays walk them (BENCHMARKS.md, session 7).
+//! Asking for the large blocks makes their faults 2 MiB each: ~10,000 faults instead of
+//! ~39,000, and the dragon's process ~6 % faster (BENCHMARKS.md, session 7).
 //!
 //! The advice changes nothing else: the memory is the system allocator's, allocated, moved
 //! and freed by it as before. Where the kernel has no huge pages (or they are `never`),

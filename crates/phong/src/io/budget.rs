@@ -380,16 +380,19 @@ fn count_obj_file_with(file: &Path, parallel_from: u64) -> std::io::Result<ObjCo
     const BLOCK: usize = 64 << 10;
     let file = std::fs::File::open(file)?;
     #[cfg(all(unix, feature = "parallel"))]
-    if file.metadata()?.len() >= parallel_from {
-        let cut = line_start_from(&file, file.metadata()?.len() / 2)?;
-        let (first, second) = rayon::join(
-            || count_obj(Span::new(&file, 0, Some(cut)), BLOCK),
-            // To the end of the file, as the one-thread scan reads it, even if it grew.
-            || count_obj(Span::new(&file, cut, None), BLOCK),
-        );
-        let mut counts = first?;
-        counts.add(second?);
-        return Ok(counts);
+    {
+        let size = file.metadata()?.len();
+        if size >= parallel_from {
+            let cut = line_start_from(&file, size / 2)?;
+            let (first, second) = rayon::join(
+                || count_obj(Span::new(&file, 0, Some(cut)), BLOCK),
+                // To the end of the file, as the one-thread scan reads it, even if it grew.
+                || count_obj(Span::new(&file, cut, None), BLOCK),
+            );
+            let mut counts = first?;
+            counts.add(second?);
+            return Ok(counts);
+        }
     }
     let _ = parallel_from;
     count_obj(file, BLOCK)
