@@ -130,6 +130,14 @@ struct Node {
 }
 
 impl Node {
+    /// A bit mask of the slots that hold leaves (bit `i`: slot `i`).
+    #[inline(always)]
+    fn leaf_slots(&self) -> u32 {
+        (0..4).fold(0, |mask, slot| {
+            mask | (u32::from(self.count[slot] > 0) << slot)
+        })
+    }
+
     /// No children: empty boxes, which every ray misses.
     const EMPTY: Self = Self {
         slabs: [[Vec4::INFINITY; 3], [Vec4::NEG_INFINITY; 3]],
@@ -446,38 +454,42 @@ impl Bvh {
         let bvh_ray = BvhRay::new(ray);
         let (t_min, t_max) = (down(interval.min), up(interval.max));
         let mut stack = Stack::new();
-        let mut visit = Visit::default();
+        let mut node = &self.nodes[0];
         loop {
-            if visit.count > 0 {
-                let first = visit.child as usize;
-                if (first..first + visit.count as usize)
+            let (_, hit) = bvh_ray.enter(node, t_min, t_max);
+            // The leaves met are tested at once: any hit will do, in any order, so the stack
+            // holds inner nodes only.
+            let mut leaves = hit & node.leaf_slots();
+            while leaves != 0 {
+                let slot = leaves.trailing_zeros() as usize;
+                leaves &= leaves - 1;
+                let first = node.child[slot] as usize;
+                if (first..first + node.count[slot] as usize)
                     .any(|primitive| intersect(primitive, interval))
                 {
                     return true;
                 }
-            } else {
-                let node = &self.nodes[visit.child as usize];
-                let (_, mut hit) = bvh_ray.enter(node, t_min, t_max);
-                let slot = |child: usize| Visit {
-                    child: node.child[child],
-                    count: node.count[child],
-                    near: 0.0,
-                };
-                if hit != 0 {
-                    // The first child met is visited next without going through the stack:
-                    // a shadow ray meets one child of most nodes it visits.
-                    let first = hit.trailing_zeros() as usize;
-                    hit &= hit - 1;
-                    while hit != 0 {
-                        stack.push(slot(hit.trailing_zeros() as usize));
-                        hit &= hit - 1;
-                    }
-                    visit = slot(first);
-                    continue;
+            }
+            let mut inner = hit & !node.leaf_slots();
+            if inner != 0 {
+                // The first inner child met is visited next without going through the
+                // stack: a shadow ray meets one child of most nodes it visits.
+                let first = inner.trailing_zeros() as usize;
+                inner &= inner - 1;
+                while inner != 0 {
+                    let slot = inner.trailing_zeros() as usize;
+                    inner &= inner - 1;
+                    stack.push(Visit {
+                        child: node.child[slot],
+                        count: 0,
+                        near: 0.0,
+                    });
                 }
+                node = &self.nodes[node.child[first] as usize];
+                continue;
             }
             match stack.pop() {
-                Some(next) => visit = next,
+                Some(next) => node = &self.nodes[next.child as usize],
                 None => return false,
             }
         }
