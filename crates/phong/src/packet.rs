@@ -17,9 +17,11 @@
 //! value past a packet's length hold stale numbers: they are computed with the others and
 //! never read.
 
+use crate::accel::Entry;
 use crate::camera::Projection;
 use crate::color::Color;
-use crate::geometry::{Plane, Shape, Sphere};
+use crate::cull::{BoundingSphere, Frustum};
+use crate::geometry::{Mesh, Plane, Shape, Sphere};
 use crate::light::Light;
 use crate::material::{Illumination, Material};
 use crate::math::{Interval, Ray, Vec3};
@@ -164,6 +166,9 @@ fn may_saturate(scene: &Scene) -> bool {
 /// The arrays of a packet's stages, made once per thread and reused for every tile: at some
 /// 20 KB, zeroing them for each tile cost more than the work done in them.
 pub struct Workspace {
+    /// Where each object of a tile's list starts its rays' walks through its BVH (the root
+    /// for an object without one).
+    entries: Vec<Entry>,
     rays: RayPacket,
     surfaces: Surfaces,
     light: LightLanes,
@@ -175,6 +180,7 @@ impl Workspace {
     /// Arrays for one packet, on the heap.
     pub fn new() -> Box<Self> {
         Box::new(Self {
+            entries: Vec::new(),
             rays: RayPacket {
                 len: 0,
                 origin: Vectors::ZERO,
@@ -244,14 +250,30 @@ impl RayPacket {
 
 /// Traces the primary rays of `tile` (each pixel's samples in turn, pixels in rows) against
 /// `objects` only, pushing each ray and its closest hit to `out`: what
-/// [`Scene::closest_hit_among`] gives the rays of `render::primary_ray` one by one.
+/// [`Scene::closest_hit_among`] gives the rays of `render::primary_ray` one by one. The rays
+/// pass through `frustum`; a mesh's rays start their walk through its BVH where the frustum
+/// leaves them ([`crate::geometry::Mesh::entry`]).
 pub fn trace_primary(
     scene: &Scene,
     tile: &Tile,
+    frustum: &Frustum,
     objects: &[u32],
     workspace: &mut Workspace,
     out: &mut Vec<PrimaryHit>,
 ) {
+    let entries = &mut workspace.entries;
+    entries.clear();
+    entries.extend(
+        objects
+            .iter()
+            .map(|&object| match &scene.objects[object as usize].shape {
+                Shape::Mesh(mesh) => {
+                    mesh.entry(|bounds| frustum.may_meet(&BoundingSphere::around(bounds)))
+                }
+                _ => Entry::ROOT,
+            }),
+    );
+    let entries = &workspace.entries;
     let rays = &mut workspace.rays;
     let samples = scene.settings.samples.max(1);
     let mut image_x = Lanes::ZERO;
@@ -269,25 +291,32 @@ pub fn trace_primary(
                 image_y.set(filled, f64::from(y) + dy);
                 filled += 1;
                 if filled == PACKET {
-                    trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+                    let packet = (&image_x, &image_y, filled);
+                    trace_packet(scene, packet, objects, entries, rays, out);
                     filled = 0;
                 }
             }
         }
     }
     if filled > 0 {
-        trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+        trace_packet(
+            scene,
+            (&image_x, &image_y, filled),
+            objects,
+            entries,
+            rays,
+            out,
+        );
     }
 }
 
 /// The rays through the first `len` image points `(image_x[i], image_y[i])`, traced against
-/// `objects` in their order.
+/// `objects` in their order (a mesh's from its entry in `entries`).
 fn trace_packet(
     scene: &Scene,
-    image_x: &Lanes,
-    image_y: &Lanes,
-    len: usize,
+    (image_x, image_y, len): (&Lanes, &Lanes, usize),
     objects: &[u32],
+    entries: &[Entry],
     rays: &mut RayPacket,
     out: &mut Vec<PrimaryHit>,
 ) {
@@ -295,11 +324,11 @@ fn trace_packet(
     rays.t = Lanes([f64x4::splat(f64::INFINITY); CHUNKS]);
     rays.object = [NO_OBJECT; PACKET];
     camera_rays(scene, image_x, image_y, rays);
-    for &object in objects {
+    for (&object, &entry) in objects.iter().zip(entries) {
         match &scene.objects[object as usize].shape {
             Shape::Sphere(sphere) => meet(sphere, sphere_hits, object, rays),
             Shape::Plane(plane) => meet(plane, plane_hits, object, rays),
-            shape @ Shape::Mesh(_) => meet_one_by_one(shape, object, rays),
+            Shape::Mesh(mesh) => meet_mesh(mesh, entry, object, rays),
         }
     }
     for lane in rays.lanes() {
@@ -441,14 +470,16 @@ fn meet<S>(
     }
 }
 
-/// Any other shape, one ray at a time with its own `intersect`.
-fn meet_one_by_one(shape: &Shape, object: u32, rays: &mut RayPacket) {
+/// A mesh, one ray at a time, each walking its BVH from `entry`.
+fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
     for i in rays.lanes() {
         let ray = Ray::new(rays.origin.get(i), rays.direction.get(i));
-        if let Some(hit) = shape.intersect(&ray, Interval::new(0.0, rays.t.get(i))) {
+        if let Some((triangle, hit)) =
+            mesh.intersect_from(entry, &ray, Interval::new(0.0, rays.t.get(i)))
+        {
             rays.t.set(i, hit.t);
             rays.object[i] = object;
-            rays.primitive[i] = hit.primitive;
+            rays.primitive[i] = triangle as u32;
             rays.barycentric[i] = hit.barycentric;
         }
     }

@@ -256,9 +256,10 @@ pub fn render_tile(
     let samples = settings.samples.max(1);
     let hits = &mut scratch.hits;
     hits.clear();
-    match scene.candidates_in_frustum(&tile.frustum(scene)) {
+    let frustum = tile.frustum(scene);
+    match scene.candidates_in_frustum(&frustum) {
         Candidates::Only(visible) => {
-            packet::trace_primary(scene, tile, &visible, &mut scratch.packets, hits);
+            packet::trace_primary(scene, tile, &frustum, &visible, &mut scratch.packets, hits);
         }
         Candidates::All => tile.for_each_pixel(|x, y| {
             for sample in 0..samples {

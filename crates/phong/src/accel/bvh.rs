@@ -129,7 +129,26 @@ struct Node {
     count: [u32; 4],
 }
 
+/// A node where the walks of a bundle of rays may start ([`Bvh::entry`]).
+#[derive(Clone, Copy, Debug, PartialEq, Eq)]
+pub struct Entry(u32);
+
+impl Entry {
+    /// The root: where any ray may start.
+    pub const ROOT: Self = Self(0);
+}
+
 impl Node {
+    /// The box of child `slot`.
+    fn child_bounds(&self, slot: usize) -> Aabb {
+        let [low, high] = &self.slabs;
+        Bounds32 {
+            min: Vec3A::new(low[0][slot], low[1][slot], low[2][slot]),
+            max: Vec3A::new(high[0][slot], high[1][slot], high[2][slot]),
+        }
+        .to_aabb()
+    }
+
     /// A bit mask of the slots that hold leaves (bit `i`: slot `i`).
     #[inline(always)]
     fn leaf_slots(&self) -> u32 {
@@ -363,6 +382,22 @@ impl Bvh {
         &self,
         ray: &Ray,
         interval: Interval,
+        intersect: F,
+    ) -> Option<(usize, f64)>
+    where
+        F: FnMut(usize, Interval) -> Option<f64>,
+    {
+        self.closest_hit_from(Entry::ROOT, ray, interval, intersect)
+    }
+
+    /// [`Bvh::closest_hit`] for a ray of a bundle whose [`Bvh::entry`] is `entry`: the same
+    /// answer, ties included, without the walk down to `entry`.
+    #[inline]
+    pub fn closest_hit_from<F>(
+        &self,
+        entry: Entry,
+        ray: &Ray,
+        interval: Interval,
         mut intersect: F,
     ) -> Option<(usize, f64)>
     where
@@ -377,7 +412,11 @@ impl Bvh {
         let mut t_max = up(range.max);
         let mut closest = None;
         let mut stack = Stack::new();
-        let mut visit = Visit::default();
+        let mut visit = Visit {
+            child: entry.0,
+            count: 0,
+            near: 0.0,
+        };
         loop {
             if visit.count > 0 {
                 let first = visit.child as usize;
@@ -439,6 +478,26 @@ impl Bvh {
                 }
             }
         }
+    }
+
+    /// Where the rays of a bundle can start their walk: the deepest node below which every
+    /// primitive they may meet lies, found by going down from the root while exactly one
+    /// child's box (an inner node's) passes `may_meet`, a test that must keep every box some
+    /// ray of the bundle meets. Every ray of the bundle walks from there just as from the
+    /// root: above it, a ray's box tests can pass only that child, or a box it does not
+    /// really meet (the test's own rounding), whose primitives it then cannot hit either.
+    pub fn entry(&self, may_meet: impl Fn(&Aabb) -> bool) -> Entry {
+        let mut entry = Entry::ROOT;
+        while let Some(node) = self.nodes.get(entry.0 as usize) {
+            let mut met = (0..4).filter(|&slot| {
+                node.child[slot] != EMPTY_SLOT && may_meet(&node.child_bounds(slot))
+            });
+            match (met.next(), met.next()) {
+                (Some(slot), None) if node.count[slot] == 0 => entry = Entry(node.child[slot]),
+                _ => return entry,
+            }
+        }
+        entry
     }
 
     /// Whether any primitive meets `ray` with `t` in `interval`: the shadow query, which stops
@@ -1383,6 +1442,38 @@ mod tests {
         assert_eq!(items, [2, 1, 4, 5, 3]);
         assert_eq!(lefts, [2, 1]);
         assert_eq!(rights, [3, 5, 4]);
+    }
+
+    #[test]
+    fn a_bundle_near_one_box_enters_below_the_root_and_finds_what_the_root_finds() {
+        let boxes = unit_boxes_along_x(200);
+        let (bvh, order) = Bvh::build(&boxes);
+        // A bundle of vertical rays around box 120 (x from 240 to 241), nowhere near the rest.
+        let bundle = Aabb::EMPTY
+            .including(Vec3::new(239.9, -10.0, 0.2))
+            .including(Vec3::new(241.1, 10.0, 0.8));
+        let entry = bvh.entry(|b| b.min.x <= bundle.max.x && bundle.min.x <= b.max.x);
+        assert_ne!(entry, Entry::ROOT, "the walk should start below the root");
+        // Nothing the bundle cannot meet lies under the entry's siblings, so every ray of the
+        // bundle finds the same primitive from the entry as from the root, and a ray outside
+        // it misses from the entry (which is why only the bundle's rays may use it).
+        for x in [239.9, 240.0, 240.5, 241.0, 241.1] {
+            let ray = Ray::new(Vec3::new(x, -10.0, 0.5), Vec3::Y);
+            let test = |i: usize, range: Interval| box_hit(&boxes[order[i] as usize], &ray, range);
+            let from_root = bvh.closest_hit(&ray, Interval::POSITIVE, test);
+            let from_entry = bvh.closest_hit_from(entry, &ray, Interval::POSITIVE, test);
+            assert_eq!(from_entry, from_root, "x = {x}");
+        }
+        let hit = |x: f64| {
+            let ray = Ray::new(Vec3::new(x, -10.0, 0.5), Vec3::Y);
+            let test = |i: usize, range: Interval| box_hit(&boxes[order[i] as usize], &ray, range);
+            bvh.closest_hit_from(entry, &ray, Interval::POSITIVE, test)
+                .map(|(primitive, _)| order[primitive])
+        };
+        assert_eq!(hit(240.5), Some(120));
+        assert_eq!(hit(10.5), None);
+        // A test that keeps everything keeps the root.
+        assert_eq!(bvh.entry(|_| true), Entry::ROOT);
     }
 
     #[test]

@@ -2,7 +2,7 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::{Bounds32, Bvh};
+use crate::accel::{Bounds32, Bvh, Entry};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
@@ -273,9 +273,27 @@ impl Mesh {
     /// The closest triangle `ray` meets with `t` in `interval`: its index and hit.
     #[inline]
     pub fn intersect(&self, ray: &Ray, interval: Interval) -> Option<(usize, TriangleHit)> {
+        self.intersect_from(Entry::ROOT, ray, interval)
+    }
+
+    /// Where the walks of a bundle of rays through the BVH may start: see [`Bvh::entry`].
+    pub fn entry(&self, may_meet: impl Fn(&Aabb) -> bool) -> Entry {
+        self.bvh.entry(may_meet)
+    }
+
+    /// [`Mesh::intersect`] for a ray of a bundle whose [`Mesh::entry`] is `entry`: the same
+    /// answer, ties included.
+    #[inline]
+    pub fn intersect_from(
+        &self,
+        entry: Entry,
+        ray: &Ray,
+        interval: Interval,
+    ) -> Option<(usize, TriangleHit)> {
         // The traversal, compiled once per axis permutation of the ray's triangle test.
         struct Closest<'a> {
             mesh: &'a Mesh,
+            entry: Entry,
             ray: &'a Ray,
             interval: Interval,
         }
@@ -285,11 +303,12 @@ impl Mesh {
             fn run(self, test: impl TriangleTest) -> Self::Output {
                 let Closest {
                     mesh,
+                    entry,
                     ray,
                     interval,
                 } = self;
                 let mut closest = None;
-                mesh.bvh.closest_hit(ray, interval, |t, range| {
+                mesh.bvh.closest_hit_from(entry, ray, interval, |t, range| {
                     let [p0, p1, p2] = mesh.corners(t);
                     let hit = test.intersect(p0, p1, p2, range)?;
                     closest = Some((t, hit));
@@ -300,6 +319,7 @@ impl Mesh {
         }
         ShearedRay::new(ray).with_test(Closest {
             mesh: self,
+            entry,
             ray,
             interval,
         })
