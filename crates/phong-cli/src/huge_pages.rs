@@ -130,11 +130,10 @@ mod tests {
     }
 
     #[test]
-    fn a_large_block_is_advised_for_huge_pages() {
-        if !std::path::Path::new("/sys/kernel/mm/transparent_hugepage").exists() {
-            // A kernel without transparent huge pages: the advice is refused, by design.
-            return;
-        }
+    fn a_large_block_is_advised_for_huge_pages_where_the_kernel_has_them() {
+        // A kernel without transparent huge pages refuses the advice, and the block is
+        // still the system allocator's, unmarked.
+        let kernel_has_them = std::path::Path::new("/sys/kernel/mm/transparent_hugepage").exists();
         let allocator = HugePageAllocator;
         let large = Layout::from_size_align(3 * LARGE_BLOCK, 16).unwrap();
         // SAFETY: a non-zero size, freed once with its layout.
@@ -144,7 +143,8 @@ mod tests {
             let flags = flags_of_mapping_at(middle);
             allocator.dealloc(block, large);
             // `hg`: the kernel's mark of memory advised with `MADV_HUGEPAGE`.
-            assert!(flags.split_whitespace().any(|f| f == "hg"), "{flags}");
+            let advised = flags.split_whitespace().any(|f| f == "hg");
+            assert_eq!(advised, kernel_has_them, "{flags}");
         }
     }
 }

@@ -166,9 +166,9 @@ fn may_saturate(scene: &Scene) -> bool {
 /// The arrays of a packet's stages, made once per thread and reused for every tile: at some
 /// 20 KB, zeroing them for each tile cost more than the work done in them.
 pub struct Workspace {
-    /// Where each object of a tile's list starts its rays' walks through its BVH (the root
-    /// for an object without one).
-    entries: Vec<Entry>,
+    /// The tile's objects, each with where its rays start their walks through its BVH (the
+    /// root for an object without one).
+    visible: Vec<(u32, Entry)>,
     rays: RayPacket,
     surfaces: Surfaces,
     light: LightLanes,
@@ -180,7 +180,7 @@ impl Workspace {
     /// Arrays for one packet, on the heap.
     pub fn new() -> Box<Self> {
         Box::new(Self {
-            entries: Vec::new(),
+            visible: Vec::new(),
             rays: RayPacket {
                 len: 0,
                 origin: Vectors::ZERO,
@@ -261,19 +261,18 @@ pub fn trace_primary(
     workspace: &mut Workspace,
     out: &mut Vec<PrimaryHit>,
 ) {
-    let entries = &mut workspace.entries;
-    entries.clear();
-    entries.extend(
-        objects
-            .iter()
-            .map(|&object| match &scene.objects[object as usize].shape {
-                Shape::Mesh(mesh) => {
-                    mesh.entry(|bounds| frustum.may_meet(&BoundingSphere::around(bounds)))
-                }
-                _ => Entry::ROOT,
-            }),
-    );
-    let entries = &workspace.entries;
+    let visible = &mut workspace.visible;
+    visible.clear();
+    visible.extend(objects.iter().map(|&object| {
+        let entry = match &scene.objects[object as usize].shape {
+            Shape::Mesh(mesh) => {
+                mesh.entry(|bounds| frustum.may_meet(&BoundingSphere::around(bounds)))
+            }
+            _ => Entry::ROOT,
+        };
+        (object, entry)
+    }));
+    let objects = &workspace.visible;
     let rays = &mut workspace.rays;
     let samples = scene.settings.samples.max(1);
     let mut image_x = Lanes::ZERO;
@@ -291,32 +290,25 @@ pub fn trace_primary(
                 image_y.set(filled, f64::from(y) + dy);
                 filled += 1;
                 if filled == PACKET {
-                    let packet = (&image_x, &image_y, filled);
-                    trace_packet(scene, packet, objects, entries, rays, out);
+                    trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
                     filled = 0;
                 }
             }
         }
     }
     if filled > 0 {
-        trace_packet(
-            scene,
-            (&image_x, &image_y, filled),
-            objects,
-            entries,
-            rays,
-            out,
-        );
+        trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
     }
 }
 
 /// The rays through the first `len` image points `(image_x[i], image_y[i])`, traced against
-/// `objects` in their order (a mesh's from its entry in `entries`).
+/// `objects` in their order (a mesh's from its entry).
 fn trace_packet(
     scene: &Scene,
-    (image_x, image_y, len): (&Lanes, &Lanes, usize),
-    objects: &[u32],
-    entries: &[Entry],
+    image_x: &Lanes,
+    image_y: &Lanes,
+    len: usize,
+    objects: &[(u32, Entry)],
     rays: &mut RayPacket,
     out: &mut Vec<PrimaryHit>,
 ) {
@@ -324,7 +316,7 @@ fn trace_packet(
     rays.t = Lanes([f64x4::splat(f64::INFINITY); CHUNKS]);
     rays.object = [NO_OBJECT; PACKET];
     camera_rays(scene, image_x, image_y, rays);
-    for (&object, &entry) in objects.iter().zip(entries) {
+    for &(object, entry) in objects {
         match &scene.objects[object as usize].shape {
             Shape::Sphere(sphere) => meet(sphere, sphere_hits, object, rays),
             Shape::Plane(plane) => meet(plane, plane_hits, object, rays),

@@ -518,7 +518,8 @@ impl Bvh {
             let (_, hit) = bvh_ray.enter(node, t_min, t_max);
             // The leaves met are tested at once: any hit will do, in any order, so the stack
             // holds inner nodes only.
-            let mut leaves = hit & node.leaf_slots();
+            let leaf_slots = node.leaf_slots();
+            let mut leaves = hit & leaf_slots;
             while leaves != 0 {
                 let slot = leaves.trailing_zeros() as usize;
                 leaves &= leaves - 1;
@@ -529,7 +530,7 @@ impl Bvh {
                     return true;
                 }
             }
-            let mut inner = hit & !node.leaf_slots();
+            let mut inner = hit & !leaf_slots;
             if inner != 0 {
                 // The first inner child met is visited next without going through the
                 // stack: a shadow ray meets one child of most nodes it visits.
