@@ -5,10 +5,11 @@
 //! for the `x` of every ray, one for the `y`, …) in SIMD values of four lanes
 //! ([`wide::f64x4`]: two SSE2 instructions on any x86-64). The camera makes all the primary
 //! rays, each sphere and plane the tile may see is tested against all of them, and the
-//! equation is evaluated one light at a time for all the hits on spheres and planes, shadow
-//! rays included. What does not fit lanes stays scalar, lane by lane, with the one-ray code:
-//! powers, spot cones, Blinn-Phong's halfway vector, meshes (their hits and their shadow
-//! tests), mirrors.
+//! equation is evaluated one light at a time for all the hits, shadow rays included (a mesh
+//! hit's surface point, its normals and material, is found by the one-ray code first).
+//! What does not fit lanes stays scalar, lane by lane, with the one-ray code: powers, spot
+//! cones, Blinn-Phong's halfway vector, a mesh's triangles and its shadow tests, Gouraud
+//! shading (lit at the corners), mirrors.
 //!
 //! Every lane computes exactly the operations of the one-ray path, in the same order (each
 //! function names the one it follows): `+ − × ÷ √` round the same in a SIMD lane as in a
@@ -21,7 +22,7 @@ use crate::accel::Entry;
 use crate::camera::Projection;
 use crate::color::Color;
 use crate::cull::{BoundingSphere, Frustum};
-use crate::geometry::{Mesh, Plane, Shape, Sphere};
+use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere};
 use crate::light::Light;
 use crate::material::{Illumination, Material};
 use crate::math::{Interval, Ray, Vec3};
@@ -479,8 +480,8 @@ fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
 
 /// The shaded value of each of `hits` (primary rays), pushed to `values` in order: the
 /// background where a ray met nothing, else `render::shade_among(…).total()` at depth 0 with
-/// `blockers` (one list per light). Hits on spheres and planes are shaded in packets, hits on
-/// meshes one by one.
+/// `blockers` (one list per light). Hits are shaded in packets, except those on Gouraud-shaded
+/// meshes, which are lit at their triangle's corners one by one.
 pub fn shade(
     scene: &Scene,
     hits: &[PrimaryHit],
@@ -505,16 +506,23 @@ pub fn shade(
             continue;
         };
         let object = &scene.objects[hit.object];
-        let outward = match &object.shape {
-            Shape::Sphere(sphere) => sphere.normal_at(ray.at(hit.t)),
-            Shape::Plane(plane) => plane.normal,
-            Shape::Mesh(_) => {
+        match &object.shape {
+            Shape::Sphere(sphere) => {
+                let outward = sphere.normal_at(ray.at(hit.t));
+                surfaces.push(scene, index, ray, hit, outward, None);
+            }
+            Shape::Plane(plane) => {
+                let own_plane = Some(hit.object as u32);
+                surfaces.push(scene, index, ray, hit, plane.normal, own_plane);
+            }
+            Shape::Mesh(mesh) if mesh.shading() == MeshShading::Gouraud => {
                 values[index] = render::shade_among(scene, ray, hit, 0, stats, blockers).total();
                 continue;
             }
-        };
-        let own_plane = matches!(object.shape, Shape::Plane(_)).then_some(hit.object as u32);
-        surfaces.push(scene, index, ray, hit, outward, own_plane);
+            Shape::Mesh(_) => {
+                surfaces.push_surface(index, &render::surface_point(scene, ray, hit));
+            }
+        }
         if surfaces.len == PACKET {
             surfaces.shade(
                 scene,
@@ -540,14 +548,15 @@ pub fn shade(
 }
 
 /// The hits of a packet with what the equation needs of them, after the two-sided flip:
-/// `render::surface_point` in lanes, for spheres and planes (whose geometric and shading
-/// normals are the same).
+/// `render::surface_point` in lanes for spheres and planes, its result for meshes.
 struct Surfaces {
     len: usize,
     /// Which of the hits each lane is.
     index: [usize; PACKET],
     point: Vectors,
-    /// `N = N_g`, facing the viewer.
+    /// `N_g`, facing the viewer: the side a shadow ray leaves by.
+    geometric_normal: Vectors,
+    /// `N`, facing the viewer (`N = N_g` on spheres and planes).
     normal: Vectors,
     /// `V = −d`.
     to_eye: Vectors,
@@ -597,6 +606,7 @@ impl Surfaces {
             len: 0,
             index: [0; PACKET],
             point: Vectors::ZERO,
+            geometric_normal: Vectors::ZERO,
             normal: Vectors::ZERO,
             to_eye: Vectors::ZERO,
             own_plane: [None; PACKET],
@@ -613,7 +623,7 @@ impl Surfaces {
     }
 
     /// Adds the hit `index` of a ray on a sphere or plane whose outward normal there is
-    /// `outward`.
+    /// `outward`; `own_plane` is the plane's object.
     fn push(
         &mut self,
         scene: &Scene,
@@ -623,15 +633,9 @@ impl Surfaces {
         outward: Vec3,
         own_plane: Option<u32>,
     ) {
-        let lane = self.len;
-        self.len += 1;
         let to_eye = -ray.direction;
         let sign = if outward.dot(to_eye) < 0.0 { -1.0 } else { 1.0 };
-        self.index[lane] = index;
-        self.point.set(lane, ray.at(hit.t));
-        self.normal.set(lane, sign * outward);
-        self.to_eye.set(lane, to_eye);
-        self.own_plane[lane] = own_plane;
+        let normal = sign * outward;
         let named = &scene.materials[scene.objects[hit.object].material];
         let material = &named.material;
         let ka = if named.ka_follows_kd {
@@ -639,6 +643,47 @@ impl Surfaces {
         } else {
             material.ka
         };
+        let point = ray.at(hit.t);
+        self.push_lane(
+            index,
+            [point, normal, normal, to_eye],
+            own_plane,
+            material,
+            ka,
+        );
+    }
+
+    /// Adds the hit `index` on a mesh, from its surface point (not a Gouraud-shaded one: its
+    /// lighting is not evaluated at the point).
+    fn push_surface(&mut self, index: usize, surface: &render::SurfacePoint) {
+        let vectors = [
+            surface.point,
+            surface.geometric_normal,
+            surface.normal,
+            surface.to_eye,
+        ];
+        let material = &surface.material;
+        self.push_lane(index, vectors, None, material, material.ka);
+    }
+
+    /// Adds a lane: the hit `index` at `point`, its `N_g`, `N` and `V`, the plane it lies on
+    /// if any, its material and the `ka` that material takes there.
+    fn push_lane(
+        &mut self,
+        index: usize,
+        [point, geometric_normal, normal, to_eye]: [Vec3; 4],
+        own_plane: Option<u32>,
+        material: &Material,
+        ka: Color,
+    ) {
+        let lane = self.len;
+        self.len += 1;
+        self.index[lane] = index;
+        self.point.set(lane, point);
+        self.geometric_normal.set(lane, geometric_normal);
+        self.normal.set(lane, normal);
+        self.to_eye.set(lane, to_eye);
+        self.own_plane[lane] = own_plane;
         self.ka.set(lane, ka);
         self.kd.set(lane, material.kd);
         self.ks.set(lane, material.ks);
@@ -941,7 +986,7 @@ impl Surfaces {
             }
             // `render::spawn_ray`: off the surface on the side the ray leaves by.
             let (n, l, p) = (
-                self.normal.chunk(c),
+                self.geometric_normal.chunk(c),
                 lanes.to_light.chunk(c),
                 self.point.chunk(c),
             );
