@@ -859,10 +859,54 @@ fn skip_blanks(text: &[u8]) -> &[u8] {
 /// where the token would end, since a blank continues no number.
 fn plain_number(text: &[u8]) -> Option<(f32, &[u8])> {
     let text = skip_blanks(text);
-    let (value, length) = fast_float2::parse_partial::<f32, _>(text).ok()?;
+    let (value, length) =
+        short_decimal(text).or_else(|| fast_float2::parse_partial::<f32, _>(text).ok())?;
     let rest = &text[length..];
     let ends = rest.first().is_none_or(|&byte| is_blank(byte));
     (length > 0 && ends && value.is_finite()).then_some((value, rest))
+}
+
+/// A short decimal at the start of `text` (`-0.0317978`: an optional minus, digits, an
+/// optional point and digits, no exponent) and its length, or `None` for anything else,
+/// which [`plain_number`] leaves to `fast_float2`.
+///
+/// When its digits, read as a whole number `w`, are at most 2^24 and at most ten of them
+/// follow the point, `w` and `10^e` are both exact in `f32`, so the one division
+/// `w / 10^e` rounds the exact value once: the correctly rounded `f32`, as `fast_float2`
+/// gives it (Clinger's fast path). A mesh's coordinates are nearly all like this, and the
+/// general parser took about 220 instructions for each.
+fn short_decimal(text: &[u8]) -> Option<(f32, usize)> {
+    /// `10^e` for `e` in `0..=10`, each exact in `f32` (`5^10 < 2^24`).
+    const POWERS_OF_TEN: [f32; 11] = [1e0, 1e1, 1e2, 1e3, 1e4, 1e5, 1e6, 1e7, 1e8, 1e9, 1e10];
+    const LARGEST_EXACT: u64 = 1 << 24;
+    let negative = text.first() == Some(&b'-');
+    let mut at = usize::from(negative);
+    let mut whole: u64 = 0;
+    let mut digits = 0;
+    let mut read_digits = |at: &mut usize| {
+        while let Some(&byte) = text.get(*at) {
+            if !byte.is_ascii_digit() || whole > LARGEST_EXACT {
+                break;
+            }
+            whole = 10 * whole + u64::from(byte - b'0');
+            digits += 1;
+            *at += 1;
+        }
+    };
+    read_digits(&mut at);
+    let mut after_point = 0;
+    if text.get(at) == Some(&b'.') {
+        at += 1;
+        let before = at;
+        read_digits(&mut at);
+        after_point = at - before;
+    }
+    let ends_plainly = !matches!(text.get(at), Some(b'0'..=b'9' | b'e' | b'E'));
+    if digits == 0 || whole > LARGEST_EXACT || after_point > 10 || !ends_plainly {
+        return None;
+    }
+    let magnitude = whole as f32 / POWERS_OF_TEN[after_point];
+    Some((if negative { -magnitude } else { magnitude }, at))
 }
 
 /// An unsigned 1-based index of one of the `defined` elements at the start of `text`, as a
@@ -1094,6 +1138,52 @@ fn read_libraries(
 
 #[cfg(test)]
 mod tests {
+    use proptest::prelude::*;
+
+    proptest! {
+        /// The fast path gives `fast_float2`'s value, bit for bit, and its length, for any
+        /// decimal it takes.
+        #[test]
+        fn short_decimals_are_read_as_fast_float_reads_them(
+            minus in any::<bool>(),
+            whole in "[0-9]{0,9}",
+            point in any::<bool>(),
+            fraction in "[0-9]{0,12}",
+            after in prop_oneof![Just(""), Just(" 1"), Just("e5"), Just("x"), Just("/")],
+        ) {
+            let text = format!(
+                "{}{whole}{}{fraction}{after}",
+                if minus { "-" } else { "" },
+                if point { "." } else { "" },
+            );
+            if let Some((value, length)) = super::short_decimal(text.as_bytes()) {
+                let (expected, expected_length) =
+                    fast_float2::parse_partial::<f32, _>(text.as_bytes()).unwrap();
+                prop_assert_eq!(value.to_bits(), expected.to_bits(), "{}", text);
+                prop_assert_eq!(length, expected_length, "{}", text);
+            }
+        }
+    }
+
+    #[test]
+    fn short_decimals_take_a_scanned_meshs_coordinates() {
+        for (text, value) in [
+            ("0.0317978", 0.0317978f32),
+            ("-0.0503644 ", -0.0503644),
+            ("16777216", 16777216.0),
+            ("12.", 12.0),
+            (".5", 0.5),
+            ("-0", -0.0),
+        ] {
+            let (read, _) = super::short_decimal(text.as_bytes()).unwrap();
+            assert_eq!(read.to_bits(), value.to_bits(), "{text}");
+        }
+        // Left to the general parser: an exponent, too many digits, no digits.
+        for text in ["1e5", "16777217", "0.12345678901", "-", ".", "inf", "+1"] {
+            assert_eq!(super::short_decimal(text.as_bytes()), None, "{text}");
+        }
+    }
+
     use super::*;
     use crate::color::Color;
 
