@@ -51,15 +51,14 @@ proptest! {
     ) {
         let mesh = build(&data);
         for ray in &rays {
-            let fast = mesh.intersect(ray, Interval::POSITIVE).map(|(_, hit)| hit.t);
-            let slow = mesh.intersect_brute_force(ray, Interval::POSITIVE).map(|(_, hit)| hit.t);
-            match (fast, slow) {
-                (Some(a), Some(b)) => prop_assert!((a - b).abs() <= 1e-12 * b.max(1.0), "{a} vs {b}"),
-                (a, b) => prop_assert_eq!(a, b),
-            }
+            // The same triangle and the same numbers: ties go to the first triangle in
+            // both, whatever order the walk visits the leaves in.
+            let fast = mesh.intersect(ray, Interval::POSITIVE);
+            let slow = mesh.intersect_brute_force(ray, Interval::POSITIVE);
+            prop_assert_eq!(fast, slow);
             prop_assert_eq!(
                 mesh.occludes(ray, Interval::new(0.0, 2.0)),
-                slow.is_some_and(|t| t < 2.0)
+                slow.is_some_and(|(_, hit)| hit.t < 2.0)
             );
         }
     }
@@ -87,10 +86,11 @@ fn rays_through_shared_vertices_and_edges_of_a_closed_mesh_never_slip_through() 
         let tilt = Vec3::new(0.1 * (k % 7) as f64 - 0.3, 0.1 * (k % 5) as f64 - 0.2, 0.05);
         let origin = *target * 10.0 + tilt;
         let ray = Ray::new(origin, (*target - origin).normalize());
-        assert!(
-            mesh.intersect(&ray, Interval::POSITIVE).is_some(),
-            "the ray through {target:?} slipped through"
-        );
+        let hit = mesh.intersect(&ray, Interval::POSITIVE);
+        assert!(hit.is_some(), "the ray through {target:?} slipped through");
+        // Through a shared edge or corner several triangles may be met at the same `t`:
+        // the walk picks the first of them, as the brute-force twin does.
+        assert_eq!(hit, mesh.intersect_brute_force(&ray, Interval::POSITIVE));
     }
 }
 

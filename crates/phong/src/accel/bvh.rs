@@ -266,6 +266,29 @@ impl Stack {
     }
 }
 
+/// The interval to test `primitive` with, `range` ending at the closest hit so far: one ulp
+/// longer when `primitive` comes before that hit's in the build's order, so that a hit at
+/// the same `t` takes its place. (A leaf visited later may hold a primitive that comes
+/// earlier: the walk's order is not the build's.)
+#[inline(always)]
+fn tie_breaking(range: Interval, closest: Option<(usize, f64)>, primitive: usize) -> Interval {
+    match closest {
+        Some((first, _)) if primitive < first => Interval::new(range.min, range.max.next_up()),
+        _ => range,
+    }
+}
+
+/// The bound a box's entry distance is compared with when the closest hit so far is at `t`:
+/// `t` rounded up to an `f32` and a few ulps more. An entry distance is rounded too, and a
+/// box entered exactly at `t` (a corner or an edge of its triangles, where a ray may meet
+/// several at once) must not be cut off by that rounding: one of its triangles may tie.
+#[inline(always)]
+fn pruning_bound(t: f64) -> f32 {
+    /// `1 + 2^-20`: some eight ulps of `f32`.
+    const SLACK: f32 = 1.0 + 1.0 / 1048576.0;
+    up(t) * SLACK
+}
+
 /// `x` rounded up to an `f32`, so that an `f32` comparison against it never cuts off a
 /// distance the `f64` interval still holds.
 fn up(x: f64) -> f32 {
@@ -372,7 +395,9 @@ impl Bvh {
         Bounds32 { min, max }.to_aabb()
     }
 
-    /// The closest primitive `ray` meets with `t` in `interval`.
+    /// The closest primitive `ray` meets with `t` in `interval`; of several met at the same
+    /// `t`, the first in the build's order (as [`closest_hit_brute_force`] finds it), so
+    /// the answer does not depend on the order the walk visits the leaves in.
     ///
     /// `intersect(i, interval)` tests primitive `i` (in the build's order) and returns its
     /// `t` if it is inside the (shrinking) interval; a `Some` it returns is the closest so far,
@@ -409,7 +434,7 @@ impl Bvh {
         let bvh_ray = BvhRay::new(ray);
         let mut range = interval;
         let t_min = down(range.min);
-        let mut t_max = up(range.max);
+        let mut t_max = pruning_bound(range.max);
         let mut closest = None;
         let mut stack = Stack::new();
         let mut visit = Visit {
@@ -421,9 +446,9 @@ impl Bvh {
             if visit.count > 0 {
                 let first = visit.child as usize;
                 for primitive in first..first + visit.count as usize {
-                    if let Some(t) = intersect(primitive, range) {
+                    if let Some(t) = intersect(primitive, tie_breaking(range, closest, primitive)) {
                         range.max = t;
-                        t_max = up(t);
+                        t_max = pruning_bound(t);
                         closest = Some((primitive, t));
                     }
                 }
