@@ -463,13 +463,22 @@ fn meet<S>(
     }
 }
 
-/// A mesh, one ray at a time, each walking its BVH from `entry`.
+/// A mesh: all the rays walking its BVH together from `entry` ([`Mesh::intersect_bundle`]),
+/// or one at a time when they do not all go the same way along each axis.
 fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
-    for i in rays.lanes() {
-        let ray = Ray::new(rays.origin.get(i), rays.direction.get(i));
-        if let Some((triangle, hit)) =
-            mesh.intersect_from(entry, &ray, Interval::new(0.0, rays.t.get(i)))
-        {
+    let lanes = rays.lanes();
+    let one: [Ray; PACKET] =
+        std::array::from_fn(|i| Ray::new(rays.origin.get(i), rays.direction.get(i)));
+    let intervals: [Interval; PACKET] = std::array::from_fn(|i| Interval::new(0.0, rays.t.get(i)));
+    let mut hits = [None; PACKET];
+    let together = mesh.intersect_bundle(entry, &one[lanes.clone()], &intervals, &mut hits);
+    for i in lanes {
+        let hit = if together {
+            hits[i]
+        } else {
+            mesh.intersect_from(entry, &one[i], intervals[i])
+        };
+        if let Some((triangle, hit)) = hit {
             rays.t.set(i, hit.t);
             rays.object[i] = object;
             rays.primitive[i] = triangle as u32;

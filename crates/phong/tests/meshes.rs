@@ -1,9 +1,11 @@
 //! Meshes against their brute-force twins and against cracks: the BVH finds exactly the hit
-//! that testing every triangle finds, and rays through the shared edges and vertices of a
-//! closed mesh never slip through.
+//! that testing every triangle finds, one ray at a time or a bundle of rays together, and
+//! rays through the shared edges and vertices of a closed mesh never slip through.
 
+use phong::accel::Entry;
+use phong::geometry::Transform;
 use phong::geometry::mesh::{Mesh, MeshShading, icosphere};
-use phong::geometry::{Transform, triangle::ShearedRay};
+use phong::geometry::triangle::{ShearedRay, TriangleHit};
 use phong::math::{Interval, Ray, Vec3};
 use phong::mesh::MeshData;
 use proptest::prelude::*;
@@ -64,6 +66,82 @@ proptest! {
     }
 }
 
+/// Up to 64 rays from one point (a camera's), towards random points of a small square in
+/// front of it: nearly always going the same way along each axis, as a tile's rays do.
+fn random_bundle() -> impl Strategy<Value = Vec<Ray>> {
+    (
+        prop::array::uniform3(-3.0f64..3.0),
+        prop::array::uniform3(-0.5f64..0.5),
+        prop::collection::vec(prop::array::uniform2(-0.3f64..0.3), 1..=64),
+    )
+        .prop_map(|(origin, aim, offsets)| {
+            let origin = Vec3::from_array(origin);
+            // Towards the mesh (about the origin), from wherever the camera is.
+            let centre = Vec3::from_array(aim);
+            let forward = (centre - origin).normalize_or(Vec3::Z);
+            let side = forward.any_orthonormal_vector();
+            let up = forward.cross(side);
+            offsets
+                .iter()
+                .map(|&[a, b]| {
+                    let direction = (forward + a * side + b * up).normalize();
+                    Ray::new(origin, direction)
+                })
+                .collect()
+        })
+}
+
+/// The bundle's hits, or each ray's alone when the bundle cannot walk together.
+fn bundle_hits(mesh: &Mesh, rays: &[Ray]) -> (bool, Vec<Option<(usize, TriangleHit)>>) {
+    let intervals = vec![Interval::POSITIVE; rays.len()];
+    let mut hits = vec![None; rays.len()];
+    let together = mesh.intersect_bundle(Entry::ROOT, rays, &intervals, &mut hits);
+    (together, hits)
+}
+
+proptest! {
+    #![proptest_config(ProptestConfig::with_cases(64))]
+
+    #[test]
+    fn a_bundle_of_rays_finds_what_each_ray_finds_alone(
+        data in random_mesh(),
+        rays in random_bundle(),
+    ) {
+        let mesh = build(&data);
+        let (together, hits) = bundle_hits(&mesh, &rays);
+        if together {
+            for (ray, hit) in rays.iter().zip(&hits) {
+                prop_assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
+            }
+        }
+    }
+}
+
+/// An 8 × 8 tile of a camera's rays at a sphere: they go the same way along each axis, so
+/// they walk the BVH together, and each finds what it finds alone.
+#[test]
+fn a_tile_of_camera_rays_walks_together() {
+    let mesh = build(&icosphere(3));
+    let origin = Vec3::new(0.3, 0.4, 4.0);
+    let rays: Vec<Ray> = (0..64)
+        .map(|i| {
+            let (x, y) = (f64::from(i % 8), f64::from(i / 8));
+            let direction = Vec3::new(-0.12 + 0.01 * x, -0.14 + 0.01 * y, -1.0);
+            Ray::new(origin, direction.normalize())
+        })
+        .collect();
+    let (together, hits) = bundle_hits(&mesh, &rays);
+    assert!(together);
+    assert!(hits.iter().all(Option::is_some));
+    for (ray, hit) in rays.iter().zip(&hits) {
+        assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
+    }
+    // One ray going the other way along x: one by one instead.
+    let mut mixed = rays.clone();
+    mixed[5] = Ray::new(origin, Vec3::new(0.2, -0.1, -1.0).normalize());
+    assert!(!bundle_hits(&mesh, &mixed).0);
+}
+
 /// Rays from far outside aimed exactly at the corners and edge midpoints of a closed mesh
 /// all hit it: none slips through a crack between triangles.
 #[test]
@@ -80,6 +158,7 @@ fn rays_through_shared_vertices_and_edges_of_a_closed_mesh_never_slip_through() 
             (p[2] + p[0]) / 2.0,
         ]);
     }
+    let mut rays = Vec::new();
     for (k, target) in targets.iter().enumerate() {
         // From outside, roughly along the outward direction of the target but tilted a
         // little differently each time, through the target point, towards the far side.
@@ -91,7 +170,20 @@ fn rays_through_shared_vertices_and_edges_of_a_closed_mesh_never_slip_through() 
         // Through a shared edge or corner several triangles may be met at the same `t`:
         // the walk picks the first of them, as the brute-force twin does.
         assert_eq!(hit, mesh.intersect_brute_force(&ray, Interval::POSITIVE));
+        rays.push(ray);
     }
+    // The same rays in bundles (each from its own origin) of those that go the same way.
+    let mut bundles = 0;
+    for chunk in rays.chunks(16) {
+        for bundle in [chunk, &chunk[..1]] {
+            let (together, hits) = bundle_hits(&mesh, bundle);
+            bundles += usize::from(together);
+            for (ray, hit) in bundle.iter().zip(&hits).filter(|_| together) {
+                assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
+            }
+        }
+    }
+    assert!(bundles > rays.len() / 16, "too few bundles walked together");
 }
 
 #[test]

@@ -225,6 +225,112 @@ impl BvhRay {
     }
 }
 
+/// The most rays in a [`BundleRays`].
+pub const BUNDLE: usize = 64;
+
+/// The rays of a bundle prepared for [`Bvh::closest_hits`]: ray `4g + k` is lane `k` of
+/// group `g`. They all go the same way along each axis (or not at all), so that one choice
+/// of a box's near and far sides serves every lane.
+#[derive(Clone, Debug)]
+pub struct BundleRays {
+    len: usize,
+    groups: [RayGroup; BUNDLE / 4],
+    negative: [bool; 3],
+    /// The first ray's direction, for the order of a node's children.
+    direction: Vec4,
+}
+
+/// Four rays' [`BvhRay`]s, coordinate by coordinate.
+#[derive(Clone, Copy, Debug, Default)]
+struct RayGroup {
+    origin: [Vec4; 3],
+    inverse_direction: [Vec4; 3],
+    widened_inverse: [Vec4; 3],
+}
+
+impl BundleRays {
+    /// The bundle of `rays` (at most [`BUNDLE`]; the rest are left out), or `None` when two
+    /// of them go opposite ways along an axis.
+    pub fn new(rays: &[Ray]) -> Option<Self> {
+        let rays = &rays[..rays.len().min(BUNDLE)];
+        let first = BvhRay::new(rays.first()?);
+        let mut bundle = Self {
+            len: rays.len(),
+            groups: [RayGroup::default(); BUNDLE / 4],
+            negative: first.negative,
+            direction: rays[0].direction.as_vec3().extend(0.0),
+        };
+        for (group, four) in bundle.groups.iter_mut().zip(rays.chunks(4)) {
+            // Unused lanes repeat the group's first ray; their answers are never read.
+            let lane_rays: [BvhRay; 4] =
+                std::array::from_fn(|k| BvhRay::new(four.get(k).unwrap_or(&four[0])));
+            if lane_rays.iter().any(|ray| ray.negative != bundle.negative) {
+                return None;
+            }
+            let lanes = |field: fn(&BvhRay) -> [f32; 3]| -> [Vec4; 3] {
+                std::array::from_fn(|axis| Vec4::from_array(lane_rays.map(|ray| field(&ray)[axis])))
+            };
+            *group = RayGroup {
+                origin: lanes(|ray| ray.origin),
+                inverse_direction: lanes(|ray| ray.inverse_direction),
+                widened_inverse: lanes(|ray| ray.widened_inverse),
+            };
+        }
+        Some(bundle)
+    }
+
+    /// For each of the node's four children, the rays among `mask` whose box tests pass
+    /// (bit `k`: ray `k`): [`BvhRay::enter`] in lanes of rays instead of lanes of children.
+    #[inline(always)]
+    fn meet(
+        &self,
+        node: &Node,
+        t_min: &[f32; BUNDLE],
+        bounds: &[f32; BUNDLE],
+        mask: u64,
+    ) -> [u64; 4] {
+        let mut met = [0u64; 4];
+        for (slot, met) in met.iter_mut().enumerate() {
+            if node.child[slot] == EMPTY_SLOT {
+                continue;
+            }
+            let side = |side: usize, axis: usize| Vec4::splat(node.slabs[side][axis][slot]);
+            let low = std::array::from_fn::<Vec4, 3, _>(|axis| {
+                side(usize::from(self.negative[axis]), axis)
+            });
+            let high = std::array::from_fn::<Vec4, 3, _>(|axis| {
+                side(usize::from(!self.negative[axis]), axis)
+            });
+            for (g, group) in self.groups.iter().enumerate() {
+                let lanes = (mask >> (4 * g)) & 0xF;
+                if lanes == 0 {
+                    continue;
+                }
+                let mut near = Vec4::from_slice(&t_min[4 * g..4 * g + 4]);
+                let mut far = Vec4::from_slice(&bounds[4 * g..4 * g + 4]);
+                for axis in 0..3 {
+                    let t_low = (low[axis] - group.origin[axis]) * group.inverse_direction[axis];
+                    let t_high = (high[axis] - group.origin[axis]) * group.widened_inverse[axis];
+                    near = t_low.max(near);
+                    far = t_high.min(far);
+                }
+                *met |= (u64::from(near.cmple(far).bitmask()) & lanes) << (4 * g);
+            }
+        }
+        met
+    }
+
+    /// The distances of the node's children's box centres along the first ray's direction
+    /// (twice them, less a constant: enough to order them).
+    #[inline(always)]
+    fn along(&self, node: &Node) -> [f32; 4] {
+        let [low, high] = &node.slabs;
+        let d = self.direction;
+        let key = (low[0] + high[0]) * d.x + (low[1] + high[1]) * d.y + (low[2] + high[2]) * d.z;
+        key.to_array()
+    }
+}
+
 /// Something to visit: a node (`count == 0`) or a leaf's range of primitives, with the
 /// distance at which the ray enters its box.
 #[derive(Clone, Copy, Debug, Default)]
@@ -523,6 +629,93 @@ impl Bvh {
             }
         }
         entry
+    }
+
+    /// [`Bvh::closest_hit_from`] for every ray of a bundle at once (`closest[k]` is ray
+    /// `k`'s answer), with each node's boxes tested against four rays at a time. The answers
+    /// are the same, ties included: both walks give the closest primitive, and of several at
+    /// the same `t` the first in the build's order.
+    ///
+    /// The rays walk the tree together. At a node, each child's box is tested against the
+    /// rays still looking there, four in one SIMD value, with the arithmetic of the one-ray
+    /// walk (so each ray meets the boxes it meets alone); the children met by any ray are
+    /// visited, nearest first along the first ray, each with the rays that met it, and a
+    /// leaf's primitives are tested for each of those rays in turn. A ray's answer is the
+    /// closest of the primitives it is tested against, ties to the first in the build's
+    /// order: what the one-ray walk finds, whichever order the leaves come in.
+    ///
+    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`, as `intersect` does for
+    /// [`Bvh::closest_hit`]; `intervals[k]` is ray `k`'s interval.
+    pub fn closest_hits<F>(
+        &self,
+        entry: Entry,
+        rays: &BundleRays,
+        intervals: &[Interval],
+        closest: &mut [Option<(usize, f64)>],
+        mut intersect: F,
+    ) where
+        F: FnMut(usize, usize, Interval) -> Option<f64>,
+    {
+        let len = rays.len.min(intervals.len()).min(closest.len());
+        closest[..len].fill(None);
+        if self.nodes.is_empty() || len == 0 {
+            return;
+        }
+        let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
+        ranges[..len].copy_from_slice(&intervals[..len]);
+        // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
+        let mut t_min = [0.0f32; BUNDLE];
+        let mut bounds = [f32::NEG_INFINITY; BUNDLE];
+        for k in 0..len {
+            t_min[k] = down(ranges[k].min);
+            bounds[k] = pruning_bound(ranges[k].max);
+        }
+        let all = if len == BUNDLE {
+            u64::MAX
+        } else {
+            (1u64 << len) - 1
+        };
+        let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        let mut visit = Some((entry.0, all));
+        while let Some((index, mask)) = visit.take().or_else(|| stack.pop()) {
+            let node = &self.nodes[index as usize];
+            let met = rays.meet(node, &t_min, &bounds, mask);
+            // Nearest first along the first ray: the children by the distance of their
+            // boxes' centres along its direction.
+            let mut order = [0usize, 1, 2, 3];
+            let key = rays.along(node);
+            order.sort_unstable_by(|&a, &b| key[a].total_cmp(&key[b]));
+            let mut inner: ArrayVec<(u32, u64), 4> = ArrayVec::new();
+            for slot in order {
+                let rays_met = met[slot];
+                if rays_met == 0 {
+                    continue;
+                }
+                if node.count[slot] == 0 {
+                    inner.push((node.child[slot], rays_met));
+                    continue;
+                }
+                let first = node.child[slot] as usize;
+                let mut each = rays_met;
+                while each != 0 {
+                    let k = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    for primitive in first..first + node.count[slot] as usize {
+                        let range = tie_breaking(ranges[k], closest[k], primitive);
+                        if let Some(t) = intersect(k, primitive, range) {
+                            ranges[k].max = t;
+                            bounds[k] = pruning_bound(t);
+                            closest[k] = Some((primitive, t));
+                        }
+                    }
+                }
+            }
+            // The farthest inner child goes on the stack first, the nearest is next.
+            if let Some((&nearest, farther)) = inner.split_first() {
+                stack.extend(farther.iter().rev());
+                visit = Some(nearest);
+            }
+        }
     }
 
     /// Whether any primitive meets `ray` with `t` in `interval`: the shadow query, which stops

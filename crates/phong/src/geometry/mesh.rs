@@ -2,7 +2,9 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::{Bounds32, Bvh, Entry};
+use arrayvec::ArrayVec;
+
+use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
@@ -323,6 +325,37 @@ impl Mesh {
             ray,
             interval,
         })
+    }
+
+    /// [`Mesh::intersect_from`] for every ray of a bundle at once (at most
+    /// [`crate::accel::BUNDLE`], whose walks may start at `entry`), through
+    /// [`Bvh::closest_hits`]: the same answers, ties included, in `hits`. Returns false,
+    /// leaving `hits` as it was, when two of the rays go opposite ways along an axis (a
+    /// bundle's walk needs them to agree); the caller then traces them one by one.
+    pub fn intersect_bundle(
+        &self,
+        entry: Entry,
+        rays: &[Ray],
+        intervals: &[Interval],
+        hits: &mut [Option<(usize, TriangleHit)>],
+    ) -> bool {
+        let len = rays.len().min(BUNDLE).min(intervals.len()).min(hits.len());
+        let Some(bundle) = BundleRays::new(&rays[..len]) else {
+            return false;
+        };
+        let sheared: ArrayVec<ShearedRay, BUNDLE> =
+            rays[..len].iter().map(ShearedRay::new).collect();
+        hits[..len].fill(None);
+        let mut closest = [None; BUNDLE];
+        let intervals = &intervals[..len];
+        self.bvh
+            .closest_hits(entry, &bundle, intervals, &mut closest, |k, t, interval| {
+                let [p0, p1, p2] = self.corners(t);
+                let hit = intersect_triangle(&sheared[k], p0, p1, p2, interval)?;
+                hits[k] = Some((t, hit));
+                Some(hit.t)
+            });
+        true
     }
 
     /// Whether any triangle meets `ray` with `t` in `interval`.
