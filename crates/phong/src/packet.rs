@@ -29,6 +29,7 @@ use crate::math::{Interval, Ray, Vec3};
 use crate::render::{self, PrimaryHit, RenderStats, Tile};
 use crate::scene::{Candidates, Intersection, Scene};
 use crate::shading::{SpecularModel, Terms, Viewer, blinn_phong_specular};
+use arrayvec::ArrayVec;
 use wide::f64x4;
 
 /// The most rays in a packet: one 8 × 8 tile at one sample per pixel.
@@ -200,6 +201,8 @@ impl Workspace {
                 spec: Lanes::ZERO,
                 diffuse: Vectors::ZERO,
                 specular: Vectors::ZERO,
+                shadow_rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET],
+                shadow_intervals: [Interval::new(0.0, 0.0); PACKET],
             },
             diffuse: Vectors::ZERO,
             specular: Vectors::ZERO,
@@ -602,6 +605,10 @@ struct LightLanes {
     /// `f·c·Il·kd·max(N·L, 0)` and `f·c·Il·ks·spec`, saturated.
     diffuse: Vectors,
     specular: Vectors,
+    /// The shadow rays: each lane's ray and interval, for the meshes, which test them
+    /// together.
+    shadow_rays: [Ray; PACKET],
+    shadow_intervals: [Interval; PACKET],
 }
 
 impl Surfaces {
@@ -969,7 +976,9 @@ impl Surfaces {
 
     /// Casts a shadow ray from each lit lane towards `light`, testing `candidates`, and
     /// leaves the lanes it blocks unlit: `render::is_blocked_among` in lanes. Spheres and
-    /// planes are tested in lanes, meshes (and a scene-wide search) one ray at a time.
+    /// planes are tested in lanes, each mesh against all the rays at once
+    /// ([`Mesh::occludes_bundle`], or one by one when they go different ways), and a
+    /// scene-wide search one ray at a time.
     fn shadows(
         &self,
         scene: &Scene,
@@ -988,6 +997,8 @@ impl Surfaces {
         let zero = f64x4::ZERO;
         let offset = f64x4::splat(scene.ray_offset());
         let position = light.position();
+        // The lanes still lit, as bits (bit `i`: lane `i`), once spheres and planes are done.
+        let mut open = 0u64;
         for c in chunks(self.len) {
             let lit = lanes.lit.0[c].to_bitmask() & self.in_use(c);
             if lit == 0 {
@@ -1013,31 +1024,54 @@ impl Surfaces {
                 }
                 None => f64x4::splat(f64::INFINITY),
             };
-            let blocked = match candidates {
+            let mut blocked = zero;
+            match candidates {
                 Candidates::Only(objects) => {
-                    let mut blocked = zero;
                     for &object in objects {
                         blocked |= match &scene.objects[object as usize].shape {
                             Shape::Sphere(sphere) => sphere_hits(sphere, origin, l, t_max).0,
                             Shape::Plane(plane) => {
                                 plane_hits(plane, origin, l, t_max).0 & !self.lying_on(c, object)
                             }
-                            shape @ Shape::Mesh(_) => one_by_one(lit, |k| {
-                                let ray = Ray::new(lane_of(origin, k), lane_of(l, k));
-                                let t_max = t_max.as_array()[k];
-                                shape.occludes(&ray, Interval::new(0.0, t_max))
-                            }),
+                            Shape::Mesh(_) => zero,
                         };
                     }
-                    blocked
                 }
-                Candidates::All => one_by_one(lit, |k| {
-                    let ray = Ray::new(lane_of(origin, k), lane_of(l, k));
-                    scene.occluded(&ray, t_max.as_array()[k])
-                }),
+                Candidates::All => {
+                    blocked = one_by_one(lit, |k| {
+                        let ray = Ray::new(lane_of(origin, k), lane_of(l, k));
+                        scene.occluded(&ray, t_max.as_array()[k])
+                    });
+                }
+            }
+            let ahead = t_max.simd_gt(zero);
+            lanes.lit.0[c] &= !(blocked & ahead);
+            let still_open = (lanes.lit.0[c] & ahead).to_bitmask() & lit;
+            for k in 0..WIDTH {
+                if still_open & (1 << k) != 0 {
+                    let lane = c * WIDTH + k;
+                    lanes.shadow_rays[lane] = Ray::new(lane_of(origin, k), lane_of(l, k));
+                    lanes.shadow_intervals[lane] = Interval::new(0.0, t_max.as_array()[k]);
+                }
+            }
+            open |= u64::from(still_open) << (c * WIDTH);
+        }
+        let Candidates::Only(objects) = candidates else {
+            return;
+        };
+        for &object in objects {
+            let Shape::Mesh(mesh) = &scene.objects[object as usize].shape else {
+                continue;
             };
-            let blocked = blocked & t_max.simd_gt(zero);
-            lanes.lit.0[c] &= !blocked;
+            if open == 0 {
+                return;
+            }
+            let blocked = mesh_shadows(mesh, lanes, open);
+            open &= !blocked;
+            for c in chunks(self.len) {
+                let bits = ((blocked >> (c * WIDTH)) & 0xF) as u32;
+                lanes.lit.0[c] &= !mask_of(bits);
+            }
         }
     }
 
@@ -1047,6 +1081,37 @@ impl Surfaces {
             self.own_plane[c * WIDTH + k] == Some(object)
         })
     }
+}
+
+/// The lanes among `open` (bits) whose shadow ray meets `mesh`: all their rays at once, or
+/// one by one when they go different ways.
+fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
+    let mut which: ArrayVec<usize, PACKET> = ArrayVec::new();
+    let mut rays: ArrayVec<Ray, PACKET> = ArrayVec::new();
+    let mut intervals: ArrayVec<Interval, PACKET> = ArrayVec::new();
+    let mut each = open;
+    while each != 0 {
+        let lane = each.trailing_zeros() as usize;
+        each &= each - 1;
+        which.push(lane);
+        rays.push(lanes.shadow_rays[lane]);
+        intervals.push(lanes.shadow_intervals[lane]);
+    }
+    let met = mesh.occludes_bundle(&rays, &intervals).unwrap_or_else(|| {
+        (0..rays.len())
+            .filter(|&j| mesh.occludes(&rays[j], intervals[j]))
+            .fold(0, |bits, j| bits | 1 << j)
+    });
+    which
+        .iter()
+        .enumerate()
+        .filter(|&(j, _)| met & (1 << j) != 0)
+        .fold(0, |bits, (_, &lane)| bits | 1 << lane)
+}
+
+/// The SIMD mask of the lanes whose bits are set in `bits`.
+fn mask_of(bits: u32) -> f64x4 {
+    one_by_one(bits, |_| true)
 }
 
 /// The vector of lane `k` of three coordinates.

@@ -114,6 +114,14 @@ proptest! {
                 prop_assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
             }
         }
+        // Shadow rays: each blocked (bit k) exactly when its brute-force hit is before 2.
+        let intervals = vec![Interval::new(0.0, 2.0); rays.len()];
+        if let Some(blocked) = mesh.occludes_bundle(&rays, &intervals) {
+            for (k, ray) in rays.iter().enumerate() {
+                let slow = mesh.intersect_brute_force(ray, intervals[k]).is_some();
+                prop_assert_eq!(blocked & (1 << k) != 0, slow, "ray {}", k);
+            }
+        }
     }
 }
 
@@ -136,10 +144,19 @@ fn a_tile_of_camera_rays_walks_together() {
     for (ray, hit) in rays.iter().zip(&hits) {
         assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
     }
+    // As shadow rays, ending before the sphere, at it and past it.
+    for (end, expected) in [(3.0, 0), (10.0, u64::MAX)] {
+        let intervals = vec![Interval::new(0.0, end); rays.len()];
+        assert_eq!(mesh.occludes_bundle(&rays, &intervals), Some(expected));
+    }
     // One ray going the other way along x: one by one instead.
     let mut mixed = rays.clone();
     mixed[5] = Ray::new(origin, Vec3::new(0.2, -0.1, -1.0).normalize());
     assert!(!bundle_hits(&mesh, &mixed).0);
+    assert_eq!(
+        mesh.occludes_bundle(&mixed, &[Interval::POSITIVE; 64]),
+        None
+    );
 }
 
 /// Rays from far outside aimed exactly at the corners and edge midpoints of a closed mesh

@@ -8,14 +8,16 @@ use phong::Light;
 use phong::color::Color;
 use phong::geometry::mesh::{Mesh, MeshShading, icosphere};
 use phong::geometry::{Plane, Shape, Sphere, Transform};
+use phong::io::scene_file::parse_scene;
 use phong::material::{Illumination, Material};
 use phong::math::Vec3;
 use phong::render::{RenderStats, Tile, TileScratch, render_tile, sample_offset, trace};
-use phong::scene::{NamedMaterial, Scene};
+use phong::scene::{NamedMaterial, Object, Scene};
 use proptest::prelude::*;
 
 mod common;
 
+use common::scene_text;
 use common::strategies::{self, color, point_in, unit_vector};
 
 fn illumination() -> impl Strategy<Value = Illumination> {
@@ -212,38 +214,94 @@ fn same_bits(a: Color, b: Color) -> bool {
         .all(|(a, b)| a.to_bits() == b.to_bits())
 }
 
+/// The first pixel where the packets and `render::trace` disagree, or a difference in the
+/// rays they cast; `None` when they agree.
+fn mismatch(scene: &Scene) -> Option<String> {
+    let settings = &scene.settings;
+    let mut scratch = TileScratch::default();
+    let mut packet_stats = RenderStats::default();
+    let mut traced_stats = RenderStats::default();
+    // Tiles of 8 × 8 as the renderer makes them, and one odd tile that is not square.
+    let mut tiles = Vec::new();
+    for y0 in (0..settings.height).step_by(8) {
+        for x0 in (0..settings.width).step_by(8) {
+            tiles.push(Tile {
+                x0,
+                y0,
+                width: 8.min(settings.width - x0),
+                height: 8.min(settings.height - y0),
+            });
+        }
+    }
+    tiles.push(Tile {
+        x0: 0,
+        y0: 0,
+        width: settings.width,
+        height: 1,
+    });
+    for tile in &tiles {
+        let mut failure = None;
+        render_tile(
+            scene,
+            tile,
+            &mut scratch,
+            &mut packet_stats,
+            |x, y, value| {
+                let expected = traced_pixel(scene, x, y, &mut traced_stats);
+                if failure.is_none() && !same_bits(value, expected) {
+                    failure = Some(format!("pixel ({x}, {y}): {value:?} against {expected:?}"));
+                }
+            },
+        );
+        if failure.is_some() {
+            return failure;
+        }
+    }
+    (packet_stats != traced_stats)
+        .then(|| format!("rays {packet_stats:?} against {traced_stats:?}"))
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
 
     #[test]
     fn packets_give_every_pixel_of_one_ray_at_a_time(scene in scene()) {
-        let settings = &scene.settings;
-        let mut scratch = TileScratch::default();
-        let mut packet_stats = RenderStats::default();
-        let mut traced_stats = RenderStats::default();
-        // Tiles of 8 × 8 as the renderer makes them, and one odd tile that is not square.
-        let mut tiles = Vec::new();
-        for y0 in (0..settings.height).step_by(8) {
-            for x0 in (0..settings.width).step_by(8) {
-                tiles.push(Tile {
-                    x0,
-                    y0,
-                    width: 8.min(settings.width - x0),
-                    height: 8.min(settings.height - y0),
-                });
-            }
-        }
-        tiles.push(Tile { x0: 0, y0: 0, width: settings.width, height: 1 });
-        for tile in &tiles {
-            let mut failure = None;
-            render_tile(&scene, tile, &mut scratch, &mut packet_stats, |x, y, value| {
-                let expected = traced_pixel(&scene, x, y, &mut traced_stats);
-                if failure.is_none() && !same_bits(value, expected) {
-                    failure = Some(format!("pixel ({x}, {y}): {value:?} against {expected:?}"));
-                }
-            });
-            prop_assert!(failure.is_none(), "{}", failure.unwrap_or_default());
-        }
-        prop_assert_eq!(packet_stats, traced_stats);
+        let failure = mismatch(&scene);
+        prop_assert!(failure.is_none(), "{}", failure.unwrap_or_default());
+    }
+}
+
+/// A mesh over a floor under two lights, shadowing itself and the floor: its tiles' primary
+/// and shadow rays walk its BVH in bundles, and still give what one ray at a time gives.
+#[test]
+fn packets_agree_on_a_mesh_that_casts_shadows() {
+    let text = [
+        scene_text::render_table(64, 48),
+        scene_text::camera([0.5, 1.5, 4.0], [0.0, 0.3, 0.0]),
+        "[ambient]\nintensity = [0.1, 0.1, 0.1]\n".to_owned(),
+        scene_text::point_light([-3.0, 5.0, 2.0]),
+        scene_text::point_light([2.0, 4.0, -1.0]),
+        "[materials.m]\nkd = [0.8, 0.6, 0.4]\nks = 0.5\nns = 20.0\n".to_owned(),
+        scene_text::plane([0.0, -1.0, 0.0], [0.0, 1.0, 0.0], "m"),
+    ]
+    .concat();
+    let floor = parse_scene(&text, "mesh-shadows.toml").expect("a valid scene");
+    for shading in [MeshShading::Flat, MeshShading::Phong] {
+        let (mesh, _) = Mesh::build(&icosphere(2), &Transform::default(), shading, |_| 0, false)
+            .expect("an icosphere is a valid mesh");
+        let mut objects = floor.objects.clone();
+        objects.push(Object {
+            shape: Shape::Mesh(Box::new(mesh)),
+            material: 0,
+        });
+        let scene = Scene::new(
+            floor.settings.clone(),
+            floor.camera.clone(),
+            floor.ambient,
+            floor.lights.clone(),
+            floor.materials.clone(),
+            objects,
+        );
+        assert_eq!(mismatch(&scene), None, "{shading:?}");
     }
 }

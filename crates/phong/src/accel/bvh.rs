@@ -718,6 +718,71 @@ impl Bvh {
         }
     }
 
+    /// [`Bvh::any_hit`] for every ray of a bundle at once, walking together as in
+    /// [`Bvh::closest_hits`]: bit `k` of the answer is ray `k`'s. A ray leaves the walk at its
+    /// first hit; until then it meets the boxes it meets alone, so it finds a hit if and only
+    /// if it finds one alone.
+    ///
+    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`; `intervals[k]` is ray
+    /// `k`'s interval.
+    pub fn any_hits<F>(&self, rays: &BundleRays, intervals: &[Interval], mut intersect: F) -> u64
+    where
+        F: FnMut(usize, usize, Interval) -> bool,
+    {
+        let len = rays.len.min(intervals.len());
+        if self.nodes.is_empty() || len == 0 {
+            return 0;
+        }
+        let mut t_min = [0.0f32; BUNDLE];
+        let mut t_max = [f32::NEG_INFINITY; BUNDLE];
+        for (k, interval) in intervals[..len].iter().enumerate() {
+            t_min[k] = down(interval.min);
+            t_max[k] = up(interval.max);
+        }
+        let all = if len == BUNDLE {
+            u64::MAX
+        } else {
+            (1u64 << len) - 1
+        };
+        let mut blocked = 0u64;
+        let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        let mut visit = Some((0, all));
+        while let Some((index, mask)) = visit.take().or_else(|| stack.pop()) {
+            let looking = mask & !blocked;
+            if looking == 0 {
+                continue;
+            }
+            let node = &self.nodes[index as usize];
+            let met = rays.meet(node, &t_min, &t_max, looking);
+            let leaf_slots = node.leaf_slots();
+            for (slot, &rays_met) in met.iter().enumerate() {
+                if leaf_slots & (1 << slot) == 0 || rays_met == 0 {
+                    continue;
+                }
+                let first = node.child[slot] as usize;
+                let mut each = rays_met & !blocked;
+                while each != 0 {
+                    let k = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    if (first..first + node.count[slot] as usize)
+                        .any(|primitive| intersect(k, primitive, intervals[k]))
+                    {
+                        blocked |= 1 << k;
+                    }
+                }
+            }
+            for (slot, &rays_met) in met.iter().enumerate() {
+                if leaf_slots & (1 << slot) == 0 && rays_met & !blocked != 0 {
+                    match visit {
+                        None => visit = Some((node.child[slot], rays_met)),
+                        Some(_) => stack.push((node.child[slot], rays_met)),
+                    }
+                }
+            }
+        }
+        blocked & all
+    }
+
     /// Whether any primitive meets `ray` with `t` in `interval`: the shadow query, which stops
     /// at the first hit.
     #[inline]

@@ -388,6 +388,21 @@ impl Mesh {
         })
     }
 
+    /// [`Mesh::occludes`] for every ray of a bundle at once (at most
+    /// [`crate::accel::BUNDLE`]), through [`Bvh::any_hits`]: bit `k` tells whether ray `k`
+    /// meets the mesh with `t` in `intervals[k]`. `None` when two of the rays go opposite
+    /// ways along an axis; the caller then tests them one by one.
+    pub fn occludes_bundle(&self, rays: &[Ray], intervals: &[Interval]) -> Option<u64> {
+        let len = rays.len().min(BUNDLE).min(intervals.len());
+        let bundle = BundleRays::new(&rays[..len])?;
+        let sheared: ArrayVec<ShearedRay, BUNDLE> =
+            rays[..len].iter().map(ShearedRay::new).collect();
+        Some(self.bvh.any_hits(&bundle, intervals, |k, t, interval| {
+            let [p0, p1, p2] = self.corners(t);
+            intersect_triangle(&sheared[k], p0, p1, p2, interval).is_some()
+        }))
+    }
+
     /// The closest hit found by testing every triangle: the twin of [`Mesh::intersect`] for
     /// property tests.
     pub fn intersect_brute_force(
