@@ -84,7 +84,7 @@ pub struct TriangleHit {
 
 /// The hit of the prepared ray with the triangle `(p0, p1, p2)`, if `t` is inside `interval`.
 /// Either side of the triangle counts: meshes are two-sided.
-#[inline]
+#[inline(always)]
 pub fn intersect_triangle(
     ray: &ShearedRay,
     p0: Vec3,
@@ -140,7 +140,7 @@ impl<const KX: usize, const KY: usize, const KZ: usize> TriangleTest for InFrame
 impl ShearedRay {
     /// Runs `work` with the triangle test of this ray's permutation (one branch per ray,
     /// none per triangle).
-    #[inline]
+    #[inline(always)]
     pub fn with_test<W: WithTriangleTest>(&self, work: W) -> W::Output {
         match self.axes {
             Axes::Yzx => work.run(InFrame::<1, 2, 0>(*self)),
