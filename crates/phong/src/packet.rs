@@ -997,8 +997,15 @@ impl Surfaces {
         let zero = f64x4::ZERO;
         let offset = f64x4::splat(scene.ray_offset());
         let position = light.position();
-        // The lanes still lit, as bits (bit `i`: lane `i`), once spheres and planes are done.
+        // The lanes still lit, as bits (bit `i`: lane `i`), once spheres and planes are done,
+        // with their rays kept for the meshes among the candidates, if any.
         let mut open = 0u64;
+        let meshes_block = match candidates {
+            Candidates::Only(objects) => objects
+                .iter()
+                .any(|&object| matches!(scene.objects[object as usize].shape, Shape::Mesh(_))),
+            Candidates::All => false,
+        };
         for c in chunks(self.len) {
             let lit = lanes.lit.0[c].to_bitmask() & self.in_use(c);
             if lit == 0 {
@@ -1046,6 +1053,9 @@ impl Surfaces {
             }
             let ahead = t_max.simd_gt(zero);
             lanes.lit.0[c] &= !(blocked & ahead);
+            if !meshes_block {
+                continue;
+            }
             let still_open = (lanes.lit.0[c] & ahead).to_bitmask() & lit;
             for k in 0..WIDTH {
                 if still_open & (1 << k) != 0 {
@@ -1059,6 +1069,9 @@ impl Surfaces {
         let Candidates::Only(objects) = candidates else {
             return;
         };
+        if !meshes_block {
+            return;
+        }
         for &object in objects {
             let Shape::Mesh(mesh) = &scene.objects[object as usize].shape else {
                 continue;
