@@ -4,15 +4,20 @@
 //!
 //! Primary rays: one per pixel through its centre, closest hit only (no shading). Shadow
 //! rays: from every primary hit towards every light (with the renderer's offset), occlusion
-//! only. Both are traced on a rayon pool, each timed on its own; the best of `K` repeats is
-//! printed, with the BVH's size.
+//! only. Each kind is traced twice: one ray at a time (`Scene::closest_hit`,
+//! `Scene::occluded`), and in bundles of an 8 × 8 tile's rays, which walk a mesh's BVH
+//! together as the renderer's do (`Mesh::intersect_bundle`, `Mesh::occludes_bundle`; other
+//! shapes ray by ray). All are traced on a rayon pool, each timed on its own; the best of `K`
+//! repeats is printed, with the BVH's size.
 
 use std::time::Instant;
 
+use phong::accel::Entry;
 use phong::geometry::Shape;
 use phong::io::scene_file::load_scene;
 use phong::math::{Interval, Ray};
 use phong::render::{SurfacePoint, spawn_ray, surface_point};
+use phong::scene::Scene;
 use rayon::prelude::*;
 
 fn main() {
@@ -42,8 +47,13 @@ fn run(path: &str, repeat: usize) {
     let scene = load_scene(path.as_ref()).expect("a valid scene");
     let load_seconds = started.elapsed().as_secs_f64();
     let (width, height) = (scene.settings.width, scene.settings.height);
-    let primary: Vec<Ray> = (0..height)
-        .flat_map(|y| (0..width).map(move |x| (x, y)))
+    // Tile by tile, so that each run of `TILE` rays is one tile's.
+    let primary: Vec<Ray> = (0..height.div_ceil(8))
+        .flat_map(|ty| (0..width.div_ceil(8)).map(move |tx| (tx, ty)))
+        .flat_map(|(tx, ty)| {
+            let ys = 8 * ty..(8 * ty + 8).min(height);
+            ys.flat_map(move |y| (8 * tx..(8 * tx + 8).min(width)).map(move |x| (x, y)))
+        })
         .map(|(x, y)| scene.camera.pixel_center_ray(x, y, width, height))
         .collect();
 
@@ -56,6 +66,21 @@ fn run(path: &str, repeat: usize) {
             .map(|ray| scene.closest_hit(ray, Interval::POSITIVE))
             .collect::<Vec<_>>();
         best_primary = best_primary.min(t0.elapsed().as_secs_f64());
+    }
+
+    let mut best_primary_bundles = f64::INFINITY;
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        let met: usize = primary
+            .par_chunks(TILE)
+            .map(|rays| closest_in_bundles(&scene, rays))
+            .sum();
+        best_primary_bundles = best_primary_bundles.min(t0.elapsed().as_secs_f64());
+        assert_eq!(
+            met,
+            hits.iter().flatten().count(),
+            "bundles meet what single rays meet"
+        );
     }
 
     // Shadow rays from each hit towards each positioned or directional light.
@@ -89,6 +114,43 @@ fn run(path: &str, repeat: usize) {
         best_shadow = best_shadow.min(t0.elapsed().as_secs_f64());
     }
 
+    // The same shadow rays in bundles: a tile's towards one light.
+    let mut bundles: Vec<Vec<(Ray, f64)>> = Vec::new();
+    let mut from_tile = 0;
+    for tile in primary.chunks(TILE).zip(hits.chunks(TILE)) {
+        let tile_surfaces = tile.1.iter().filter(|hit| hit.is_some()).count();
+        let points = &surfaces[from_tile..from_tile + tile_surfaces];
+        from_tile += tile_surfaces;
+        for light in &scene.lights {
+            bundles.push(
+                points
+                    .iter()
+                    .filter_map(|surface| {
+                        let incidence = light.incidence(surface.point)?;
+                        let ray = spawn_ray(scene, surface, incidence.to_light);
+                        let t_max = light.position().map_or(f64::INFINITY, |p| {
+                            (p - ray.origin).length() - scene.ray_offset()
+                        });
+                        Some((ray, t_max))
+                    })
+                    .collect(),
+            );
+        }
+    }
+    let mut best_shadow_bundles = f64::INFINITY;
+    for _ in 0..repeat {
+        let t0 = Instant::now();
+        let blocked_in_bundles: usize = bundles
+            .par_iter()
+            .map(|bundle| blocked_in_bundle(scene, bundle))
+            .sum();
+        best_shadow_bundles = best_shadow_bundles.min(t0.elapsed().as_secs_f64());
+        assert_eq!(
+            blocked_in_bundles, blocked,
+            "bundles are blocked where single rays are"
+        );
+    }
+
     let (triangles, arrays, bvh) = scene
         .objects
         .iter()
@@ -118,6 +180,16 @@ fn run(path: &str, repeat: usize) {
         best_shadow,
         shadow.len() as f64 / best_shadow / 1e6
     );
+    println!(
+        "primary, bundles of a tile's rays: {:.4} s, {:.1} M rays/s",
+        best_primary_bundles,
+        primary.len() as f64 / best_primary_bundles / 1e6
+    );
+    println!(
+        "shadow, bundles of a tile's rays: {:.4} s, {:.1} M rays/s",
+        best_shadow_bundles,
+        shadow.len() as f64 / best_shadow_bundles / 1e6
+    );
     if triangles > 0 {
         println!(
             "meshes: {triangles} triangles, vertex+index arrays {:.1} MB, BVH {:.1} MB ({:.1} bytes/triangle)",
@@ -126,4 +198,60 @@ fn run(path: &str, repeat: usize) {
             bvh as f64 / triangles as f64
         );
     }
+}
+
+/// The rays of one tile.
+const TILE: usize = 64;
+
+/// How many of `rays` (one tile's) meet something, meshes walked by the whole bundle.
+fn closest_in_bundles(scene: &Scene, rays: &[Ray]) -> usize {
+    let mut intervals = vec![Interval::POSITIVE; rays.len()];
+    let mut hits = vec![None; rays.len()];
+    for object in &scene.objects {
+        match &object.shape {
+            Shape::Mesh(mesh)
+                if mesh.intersect_bundle(Entry::ROOT, rays, &intervals, &mut hits) =>
+            {
+                for (interval, hit) in intervals.iter_mut().zip(&hits) {
+                    if let Some((_, hit)) = hit {
+                        interval.max = hit.t;
+                    }
+                }
+            }
+            shape => {
+                for (interval, ray) in intervals.iter_mut().zip(rays) {
+                    if let Some(hit) = shape.intersect(ray, *interval) {
+                        interval.max = hit.t;
+                    }
+                }
+            }
+        }
+    }
+    intervals
+        .iter()
+        .filter(|interval| interval.max.is_finite())
+        .count()
+}
+
+/// How many of the shadow rays `bundle` (one tile's, towards one light) are blocked, meshes
+/// tested by the whole bundle.
+fn blocked_in_bundle(scene: &Scene, bundle: &[(Ray, f64)]) -> usize {
+    let rays: Vec<Ray> = bundle.iter().map(|(ray, _)| *ray).collect();
+    let intervals: Vec<Interval> = bundle
+        .iter()
+        .map(|&(_, t_max)| Interval::new(0.0, t_max))
+        .collect();
+    let mut blocked = 0u64;
+    for object in &scene.objects {
+        let met = match &object.shape {
+            Shape::Mesh(mesh) => mesh.occludes_bundle(&rays, &intervals),
+            _ => None,
+        };
+        blocked |= met.unwrap_or_else(|| {
+            (0..rays.len())
+                .filter(|&k| object.shape.occludes(&rays[k], intervals[k]))
+                .fold(0, |bits, k| bits | 1 << k)
+        });
+    }
+    blocked.count_ones() as usize
 }
