@@ -6,10 +6,11 @@
 //! ([`wide::f64x4`]: two SSE2 instructions on any x86-64). The camera makes all the primary
 //! rays, each sphere and plane the tile may see is tested against all of them, and the
 //! equation is evaluated one light at a time for all the hits, shadow rays included (a mesh
-//! hit's surface point, its normals and material, is found by the one-ray code first).
-//! What does not fit lanes stays scalar, lane by lane, with the one-ray code: powers, spot
-//! cones, Blinn-Phong's halfway vector, a mesh's triangles and its shadow tests, Gouraud
-//! shading (lit at the corners), mirrors.
+//! hit's surface point, its normals and material, is found by the one-ray code first). A
+//! mesh is met by all the packet's rays at once, primary and then shadow rays, walking its
+//! BVH together ([`Mesh::intersect_bundle`], [`Mesh::occludes_bundle`]). What does not fit
+//! lanes stays scalar, lane by lane, with the one-ray code: powers, spot cones, Blinn-Phong's
+//! halfway vector, the triangle tests, Gouraud shading (lit at the corners), mirrors.
 //!
 //! Every lane computes exactly the operations of the one-ray path, in the same order (each
 //! function names the one it follows): `+ − × ÷ √` round the same in a SIMD lane as in a
@@ -470,16 +471,16 @@ fn meet<S>(
 /// or one at a time when they do not all go the same way along each axis.
 fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
     let lanes = rays.lanes();
-    let one: [Ray; PACKET] =
+    let lane_rays: [Ray; PACKET] =
         std::array::from_fn(|i| Ray::new(rays.origin.get(i), rays.direction.get(i)));
     let intervals: [Interval; PACKET] = std::array::from_fn(|i| Interval::new(0.0, rays.t.get(i)));
     let mut hits = [None; PACKET];
-    let together = mesh.intersect_bundle(entry, &one[lanes.clone()], &intervals, &mut hits);
+    let together = mesh.intersect_bundle(entry, &lane_rays[lanes.clone()], &intervals, &mut hits);
     for i in lanes {
         let hit = if together {
             hits[i]
         } else {
-            mesh.intersect_from(entry, &one[i], intervals[i])
+            mesh.intersect_from(entry, &lane_rays[i], intervals[i])
         };
         if let Some((triangle, hit)) = hit {
             rays.t.set(i, hit.t);
