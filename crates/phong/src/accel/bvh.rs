@@ -344,12 +344,12 @@ struct Visit {
 /// trees of ordinary depth, but a deep tree must not lose hits). The fixed part is an
 /// `ArrayVec`, which leaves its slots uninitialised until they are pushed: zeroing a plain
 /// array for every ray was a `memset` call per traversal (3 % of a bunny render).
-struct Stack {
-    fixed: ArrayVec<Visit, 24>,
-    spill: Vec<Visit>,
+struct Stack<T = Visit, const N: usize = 24> {
+    fixed: ArrayVec<T, N>,
+    spill: Vec<T>,
 }
 
-impl Stack {
+impl<T, const N: usize> Stack<T, N> {
     #[inline(always)]
     fn new() -> Self {
         Self {
@@ -359,14 +359,14 @@ impl Stack {
     }
 
     #[inline(always)]
-    fn push(&mut self, visit: Visit) {
+    fn push(&mut self, visit: T) {
         if let Err(full) = self.fixed.try_push(visit) {
             self.spill.push(full.element());
         }
     }
 
     #[inline(always)]
-    fn pop(&mut self) -> Option<Visit> {
+    fn pop(&mut self) -> Option<T> {
         // Spilled visits were pushed last, so they are popped first.
         self.spill.pop().or_else(|| self.fixed.pop())
     }
@@ -542,7 +542,7 @@ impl Bvh {
         let t_min = down(range.min);
         let mut t_max = pruning_bound(range.max);
         let mut closest = None;
-        let mut stack = Stack::new();
+        let mut stack: Stack = Stack::new();
         let mut visit = Visit {
             child: entry.0,
             count: 0,
@@ -675,7 +675,8 @@ impl Bvh {
         } else {
             (1u64 << len) - 1
         };
-        let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        // A node and the rays that go there.
+        let mut stack: Stack<(u32, u64), 48> = Stack::new();
         let mut visit = Some((entry.0, all));
         while let Some((index, mask)) = visit.take().or_else(|| stack.pop()) {
             let node = &self.nodes[index as usize];
@@ -683,8 +684,10 @@ impl Bvh {
             // Nearest first along the first ray: the children by the distance of their
             // boxes' centres along its direction.
             let mut order = [0usize, 1, 2, 3];
-            let key = rays.along(node);
-            order.sort_unstable_by(|&a, &b| key[a].total_cmp(&key[b]));
+            if met.iter().filter(|&&rays_met| rays_met != 0).count() > 1 {
+                let key = rays.along(node);
+                order.sort_unstable_by(|&a, &b| key[a].total_cmp(&key[b]));
+            }
             let mut inner: ArrayVec<(u32, u64), 4> = ArrayVec::new();
             for slot in order {
                 let rays_met = met[slot];
@@ -712,7 +715,9 @@ impl Bvh {
             }
             // The farthest inner child goes on the stack first, the nearest is next.
             if let Some((&nearest, farther)) = inner.split_first() {
-                stack.extend(farther.iter().rev());
+                for &far in farther.iter().rev() {
+                    stack.push(far);
+                }
                 visit = Some(nearest);
             }
         }
@@ -745,7 +750,8 @@ impl Bvh {
             (1u64 << len) - 1
         };
         let mut blocked = 0u64;
-        let mut stack: Vec<(u32, u64)> = Vec::with_capacity(64);
+        // A node and the rays that go there.
+        let mut stack: Stack<(u32, u64), 48> = Stack::new();
         let mut visit = Some((0, all));
         while let Some((index, mask)) = visit.take().or_else(|| stack.pop()) {
             let looking = mask & !blocked;
@@ -795,7 +801,7 @@ impl Bvh {
         }
         let bvh_ray = BvhRay::new(ray);
         let (t_min, t_max) = (down(interval.min), up(interval.max));
-        let mut stack = Stack::new();
+        let mut stack: Stack = Stack::new();
         let mut node = &self.nodes[0];
         loop {
             let (_, hit) = bvh_ray.enter(node, t_min, t_max);
