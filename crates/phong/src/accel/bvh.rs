@@ -395,6 +395,30 @@ fn pruning_bound(t: f64) -> f32 {
     up(t) * SLACK
 }
 
+/// The bundle's intervals as `f32` bounds, one lane per ray: each near end rounded down,
+/// each far end by `far` (lanes past the bundle's rays are empty).
+fn bounds_in_lanes(
+    intervals: &[Interval],
+    far: impl Fn(f64) -> f32,
+) -> ([f32; BUNDLE], [f32; BUNDLE]) {
+    let mut near_ends = [0.0f32; BUNDLE];
+    let mut far_ends = [f32::NEG_INFINITY; BUNDLE];
+    for (k, interval) in intervals.iter().enumerate().take(BUNDLE) {
+        near_ends[k] = down(interval.min);
+        far_ends[k] = far(interval.max);
+    }
+    (near_ends, far_ends)
+}
+
+/// The mask of the first `len` rays of a bundle (`len ≤ 64`).
+fn first_bits(len: usize) -> u64 {
+    if len >= BUNDLE {
+        u64::MAX
+    } else {
+        (1u64 << len) - 1
+    }
+}
+
 /// `x` rounded up to an `f32`, so that an `f32` comparison against it never cuts off a
 /// distance the `f64` interval still holds.
 fn up(x: f64) -> f32 {
@@ -664,17 +688,8 @@ impl Bvh {
         let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
         ranges[..len].copy_from_slice(&intervals[..len]);
         // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
-        let mut t_min = [0.0f32; BUNDLE];
-        let mut bounds = [f32::NEG_INFINITY; BUNDLE];
-        for k in 0..len {
-            t_min[k] = down(ranges[k].min);
-            bounds[k] = pruning_bound(ranges[k].max);
-        }
-        let all = if len == BUNDLE {
-            u64::MAX
-        } else {
-            (1u64 << len) - 1
-        };
+        let (t_min, mut bounds) = bounds_in_lanes(&intervals[..len], pruning_bound);
+        let all = first_bits(len);
         // A node and the rays that go there.
         let mut stack: Stack<(u32, u64), 48> = Stack::new();
         let mut visit = Some((entry.0, all));
@@ -738,17 +753,8 @@ impl Bvh {
         if self.nodes.is_empty() || len == 0 {
             return 0;
         }
-        let mut t_min = [0.0f32; BUNDLE];
-        let mut t_max = [f32::NEG_INFINITY; BUNDLE];
-        for (k, interval) in intervals[..len].iter().enumerate() {
-            t_min[k] = down(interval.min);
-            t_max[k] = up(interval.max);
-        }
-        let all = if len == BUNDLE {
-            u64::MAX
-        } else {
-            (1u64 << len) - 1
-        };
+        let (t_min, t_max) = bounds_in_lanes(&intervals[..len], up);
+        let all = first_bits(len);
         let mut blocked = 0u64;
         // A node and the rays that go there.
         let mut stack: Stack<(u32, u64), 48> = Stack::new();
