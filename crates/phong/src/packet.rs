@@ -1039,7 +1039,14 @@ impl Surfaces {
                         blocked |= match &scene.objects[object as usize].shape {
                             Shape::Sphere(sphere) => sphere_hits(sphere, origin, l, t_max).0,
                             Shape::Plane(plane) => {
-                                plane_hits(plane, origin, l, t_max).0 & !self.lying_on(c, object)
+                                // A point on the plane is never blocked by it: when every lit
+                                // lane lies on it (a tile of the ground), there is no test.
+                                let on_plane = self.lying_on(c, object);
+                                if lit & !on_plane == 0 {
+                                    zero
+                                } else {
+                                    plane_hits(plane, origin, l, t_max).0 & !mask_of(on_plane)
+                                }
                             }
                             Shape::Mesh(_) => zero,
                         };
@@ -1089,11 +1096,11 @@ impl Surfaces {
         }
     }
 
-    /// The lanes of chunk `c` whose point lies on the plane `object`, as a mask.
-    fn lying_on(&self, c: usize, object: u32) -> f64x4 {
-        one_by_one(self.in_use(c), |k| {
-            self.own_plane[c * WIDTH + k] == Some(object)
-        })
+    /// The lanes of chunk `c` whose point lies on the plane `object`, as bits.
+    fn lying_on(&self, c: usize, object: u32) -> u32 {
+        let planes = &self.own_plane[c * WIDTH..c * WIDTH + WIDTH];
+        let on = |k: usize| u32::from(planes[k] == Some(object)) << k;
+        (on(0) | on(1) | on(2) | on(3)) & self.in_use(c)
     }
 }
 
