@@ -884,6 +884,11 @@ impl Surfaces {
                 Viewer::Infinite => far,
             };
             let wanted = lanes.lit.0[c] & self.has_specular.0[c];
+            // A chunk of the ground (`ks = 0`), or lit by no light: nothing to compute.
+            if wanted.to_bitmask() == 0 {
+                lanes.spec.0[c] = zero;
+                continue;
+            }
             let (n, l) = (self.normal.chunk(c), lanes.to_light.chunk(c));
             match scene.settings.model {
                 SpecularModel::Phong => {
@@ -952,17 +957,22 @@ impl Surfaces {
             );
             let spec = lanes.spec.0[c];
             let has_spec = spec.simd_gt(zero);
-            let specular = (
-                saturate(arriving.0 * ks.0 * spec) & has_spec,
-                saturate(arriving.1 * ks.1 * spec) & has_spec,
-                saturate(arriving.2 * ks.2 * spec) & has_spec,
-            );
-            let adds_nothing = diffuse.0.simd_eq(zero)
-                & diffuse.1.simd_eq(zero)
-                & diffuse.2.simd_eq(zero)
-                & specular.0.simd_eq(zero)
-                & specular.1.simd_eq(zero)
-                & specular.2.simd_eq(zero);
+            let no_diffuse =
+                diffuse.0.simd_eq(zero) & diffuse.1.simd_eq(zero) & diffuse.2.simd_eq(zero);
+            // Where no lane has a specular factor (the ground, `ks = 0`), the term is 0.
+            let (specular, adds_nothing) = if has_spec.to_bitmask() == 0 {
+                ((zero, zero, zero), no_diffuse)
+            } else {
+                let specular = (
+                    saturate(arriving.0 * ks.0 * spec) & has_spec,
+                    saturate(arriving.1 * ks.1 * spec) & has_spec,
+                    saturate(arriving.2 * ks.2 * spec) & has_spec,
+                );
+                let no_specular = specular.0.simd_eq(zero)
+                    & specular.1.simd_eq(zero)
+                    & specular.2.simd_eq(zero);
+                (specular, no_diffuse & no_specular)
+            };
             lanes.diffuse.set_chunk(c, diffuse);
             lanes.specular.set_chunk(c, specular);
             lanes.lit.0[c] &= !adds_nothing;
