@@ -26,7 +26,7 @@ use crate::cull::{BoundingSphere, Frustum};
 use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere};
 use crate::light::Light;
 use crate::material::{Illumination, Material};
-use crate::math::{Interval, Ray, Vec3};
+use crate::math::{Aabb, Interval, Ray, Vec3};
 use crate::render::{self, PrimaryHit, RenderStats, Tile};
 use crate::scene::{Candidates, Intersection, Scene};
 use crate::shading::{SpecularModel, Terms, Viewer, blinn_phong_specular};
@@ -266,7 +266,84 @@ pub fn trace_primary(
     workspace: &mut Workspace,
     out: &mut Vec<PrimaryHit>,
 ) {
-    let visible = &mut workspace.visible;
+    find_entries(scene, frustum, objects, &mut workspace.visible);
+    let (objects, rays) = (&workspace.visible, &mut workspace.rays);
+    for_each_packet(scene, tile, |image_x, image_y, len| {
+        trace_rays(scene, image_x, image_y, len, objects, rays);
+        push_hits(rays, out);
+    });
+}
+
+/// Whether a tile of `rays` primary rays that may meet only `objects` can be shaded from
+/// one packet's lanes as they are ([`trace_lanes`], [`shade_lanes`]): the rays fit one
+/// packet, and the objects are spheres and planes, none of them a mirror that is traced.
+pub fn fits_lanes(scene: &Scene, rays: usize, objects: &[u32]) -> bool {
+    let mirrors_traced = scene.settings.max_depth > 0;
+    rays <= PACKET
+        && objects.iter().all(|&object| {
+            let object = &scene.objects[object as usize];
+            let traced_mirror =
+                mirrors_traced && scene.materials[object.material].material.is_mirror();
+            let mesh = matches!(object.shape, Shape::Mesh(_));
+            !mesh && !traced_mirror
+        })
+}
+
+/// Traces the primary rays of `tile` against `objects`, as [`trace_primary`] does, when
+/// [`fits_lanes`] holds, and keeps their hits in the workspace's lanes for [`shade_lanes`].
+/// Returns how many rays were traced and the box of the points they hit.
+pub fn trace_lanes(
+    scene: &Scene,
+    tile: &Tile,
+    frustum: &Frustum,
+    objects: &[u32],
+    workspace: &mut Workspace,
+) -> (usize, Aabb) {
+    find_entries(scene, frustum, objects, &mut workspace.visible);
+    let Workspace {
+        visible,
+        rays,
+        surfaces,
+        ..
+    } = workspace;
+    let mut seen = Aabb::EMPTY;
+    for_each_packet(scene, tile, |image_x, image_y, len| {
+        trace_rays(scene, image_x, image_y, len, visible, rays);
+        seen = surfaces.take_rays(scene, rays);
+    });
+    (surfaces.len, seen)
+}
+
+/// The shaded value of each ray that [`trace_lanes`] traced, pushed to `values` in order,
+/// as [`shade`] gives it.
+pub fn shade_lanes(
+    scene: &Scene,
+    blockers: &[Candidates],
+    workspace: &mut Workspace,
+    stats: &mut RenderStats,
+    values: &mut Vec<Color>,
+) {
+    let Workspace {
+        surfaces,
+        light,
+        diffuse,
+        specular,
+        ..
+    } = workspace;
+    let first = values.len();
+    values.resize(first + surfaces.len, scene.settings.background);
+    let lights = (light, diffuse, specular);
+    surfaces.shade(scene, &[], blockers, lights, stats, &mut values[first..]);
+}
+
+/// The tile's objects, each with where its rays start their walks through its BVH: where
+/// `frustum` leaves them for a mesh ([`crate::geometry::Mesh::entry`]), the root otherwise.
+fn find_entries(
+    scene: &Scene,
+    frustum: &Frustum,
+    objects: &[u32],
+    visible: &mut Vec<(u32, Entry)>,
+) {
     visible.clear();
     visible.extend(objects.iter().map(|&object| {
         let entry = match &scene.objects[object as usize].shape {
@@ -277,8 +354,11 @@ pub fn trace_primary(
         };
         (object, entry)
     }));
-    let objects = &workspace.visible;
-    let rays = &mut workspace.rays;
+}
+
+/// Calls `trace(image_x, image_y, len)` for each packet of the image points of `tile`'s
+/// primary rays: each pixel's samples in turn, pixels in rows.
+fn for_each_packet(scene: &Scene, tile: &Tile, mut trace: impl FnMut(&Lanes, &Lanes, usize)) {
     let samples = scene.settings.samples.max(1);
     let mut image_x = Lanes::ZERO;
     let mut image_y = Lanes::ZERO;
@@ -295,27 +375,26 @@ pub fn trace_primary(
                 image_y.set(filled, f64::from(y) + dy);
                 filled += 1;
                 if filled == PACKET {
-                    trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+                    trace(&image_x, &image_y, filled);
                     filled = 0;
                 }
             }
         }
     }
     if filled > 0 {
-        trace_packet(scene, &image_x, &image_y, filled, objects, rays, out);
+        trace(&image_x, &image_y, filled);
     }
 }
 
 /// The rays through the first `len` image points `(image_x[i], image_y[i])`, traced against
 /// `objects` in their order (a mesh's from its entry).
-fn trace_packet(
+fn trace_rays(
     scene: &Scene,
     image_x: &Lanes,
     image_y: &Lanes,
     len: usize,
     objects: &[(u32, Entry)],
     rays: &mut RayPacket,
-    out: &mut Vec<PrimaryHit>,
 ) {
     rays.len = len;
     rays.t = Lanes([f64x4::splat(f64::INFINITY); CHUNKS]);
@@ -328,6 +407,10 @@ fn trace_packet(
             Shape::Mesh(mesh) => meet_mesh(mesh, entry, object, rays),
         }
     }
+}
+
+/// Each ray of the packet with its closest hit, pushed to `out`.
+fn push_hits(rays: &RayPacket, out: &mut Vec<PrimaryHit>) {
     for lane in rays.lanes() {
         let ray = Ray::new(rays.origin.get(lane), rays.direction.get(lane));
         // The triangle fields mean something for a mesh only (a sphere's or a plane's may
@@ -513,7 +596,7 @@ pub fn shade(
         specular,
         ..
     } = workspace;
-    surfaces.len = 0;
+    surfaces.clear();
     for (index, (ray, hit)) in hits.iter().enumerate() {
         let Some(hit) = hit else {
             continue;
@@ -545,7 +628,7 @@ pub fn shade(
                 stats,
                 values,
             );
-            surfaces.len = 0;
+            surfaces.clear();
         }
     }
     if surfaces.len > 0 {
@@ -563,7 +646,12 @@ pub fn shade(
 /// The hits of a packet with what the equation needs of them, after the two-sided flip:
 /// `render::surface_point` in lanes for spheres and planes, its result for meshes.
 struct Surfaces {
+    /// How many lanes are filled, `active` or not.
     len: usize,
+    /// The lanes that hold a hit, as bits (bit `i`: lane `i`). Lanes taken from a ray packet
+    /// as they are ([`Surfaces::take_rays`]) may hold a ray that met nothing: those are not
+    /// active, take no light and give no value.
+    active: u64,
     /// Which of the hits each lane is.
     index: [usize; PACKET],
     point: Vectors,
@@ -618,9 +706,16 @@ impl Surfaces {
         0..self.len.min(PACKET)
     }
 
+    /// No lanes.
+    fn clear(&mut self) {
+        self.len = 0;
+        self.active = 0;
+    }
+
     fn new() -> Self {
         Self {
             len: 0,
+            active: 0,
             index: [0; PACKET],
             point: Vectors::ZERO,
             geometric_normal: Vectors::ZERO,
@@ -683,6 +778,142 @@ impl Surfaces {
         self.push_lane(index, vectors, None, material, material.ka);
     }
 
+    /// Takes the packet's rays as the lanes, each where it is (lane `i` is hit `i`), when
+    /// every object they met is a sphere or a plane: what [`Surfaces::push`] makes of them
+    /// one by one, made a chunk at a time. A ray that met nothing leaves its lane inactive.
+    /// Returns the box of the points hit.
+    fn take_rays(&mut self, scene: &Scene, rays: &RayPacket) -> Aabb {
+        self.clear();
+        self.len = rays.len.min(PACKET);
+        let mut seen = Aabb::EMPTY;
+        for c in chunks(self.len) {
+            let (o, d, t) = (rays.origin.chunk(c), rays.direction.chunk(c), rays.t.0[c]);
+            // `Ray::at`: `o + t·d`; and `V = −d`, a flip of the sign bit as `Neg` is.
+            let point = (o.0 + t * d.0, o.1 + t * d.1, o.2 + t * d.2);
+            let sign_bit = f64x4::splat(-0.0);
+            let to_eye = (d.0 ^ sign_bit, d.1 ^ sign_bit, d.2 ^ sign_bit);
+            self.point.set_chunk(c, point);
+            self.to_eye.set_chunk(c, to_eye);
+            self.takes_light.0[c] = f64x4::ZERO;
+            self.has_specular.0[c] = f64x4::ZERO;
+            let lanes = c * WIDTH..(c * WIDTH + WIDTH).min(self.len);
+            let mut met = 0u32;
+            for lane in lanes.clone() {
+                self.index[lane] = lane;
+                self.mirror[lane] = false;
+                if rays.object[lane] != NO_OBJECT {
+                    met |= 1 << (lane - c * WIDTH);
+                }
+            }
+            self.active |= u64::from(met) << (c * WIDTH);
+            let mut rest = met;
+            while rest != 0 {
+                let object = rays.object[c * WIDTH + rest.trailing_zeros() as usize];
+                let same = lanes
+                    .clone()
+                    .filter(|&lane| rays.object[lane] == object)
+                    .fold(0, |bits, lane| bits | 1 << (lane - c * WIDTH));
+                rest &= !same;
+                self.take_object(scene, c, object, same, point, to_eye);
+            }
+            for k in 0..WIDTH {
+                if met & (1 << k) != 0 {
+                    seen = seen.including(lane_of(point, k));
+                }
+            }
+        }
+        seen
+    }
+
+    /// The lanes `same` (bits) of chunk `c` met `object`, a sphere or a plane, at `point`,
+    /// seen along `to_eye`: their normals (flipped to face the viewer) and material, as
+    /// [`Surfaces::push`] gives them.
+    fn take_object(
+        &mut self,
+        scene: &Scene,
+        c: usize,
+        object: u32,
+        same: u32,
+        point: (f64x4, f64x4, f64x4),
+        to_eye: (f64x4, f64x4, f64x4),
+    ) {
+        let splat3 = |v: Vec3| (f64x4::splat(v.x), f64x4::splat(v.y), f64x4::splat(v.z));
+        let the_object = &scene.objects[object as usize];
+        let (outward, own_plane) = match &the_object.shape {
+            // `Sphere::normal_at`: `((p − center) / radius).normalize()`, which is
+            // `q · (1 / √(q·q))`.
+            Shape::Sphere(sphere) => {
+                let radius = f64x4::splat(sphere.radius);
+                let center = splat3(sphere.center);
+                let q = (
+                    (point.0 - center.0) / radius,
+                    (point.1 - center.1) / radius,
+                    (point.2 - center.2) / radius,
+                );
+                let inverse_length = f64x4::ONE / dot(q, q).sqrt();
+                let n = (
+                    q.0 * inverse_length,
+                    q.1 * inverse_length,
+                    q.2 * inverse_length,
+                );
+                (n, None)
+            }
+            Shape::Plane(plane) => (splat3(plane.normal), Some(object)),
+            // Never here: meshes are pushed from their surface points.
+            Shape::Mesh(_) => return,
+        };
+        let sign = dot(outward, to_eye)
+            .simd_lt(f64x4::ZERO)
+            .select(-f64x4::ONE, f64x4::ONE);
+        let normal = (sign * outward.0, sign * outward.1, sign * outward.2);
+        let named = &scene.materials[the_object.material];
+        let material = &named.material;
+        let ka = if named.ka_follows_kd {
+            material.kd
+        } else {
+            material.ka
+        };
+        let takes_light = material.illumination != Illumination::ColorOnly;
+        let has_specular =
+            material.illumination == Illumination::Full && material.ks != Color::ZERO;
+        let mask = mask_of(same);
+        let full = same == 0xF;
+        let blend = |vectors: &mut Vectors, (x, y, z): (f64x4, f64x4, f64x4)| {
+            let value = if full {
+                (x, y, z)
+            } else {
+                let old = vectors.chunk(c);
+                (
+                    mask.select(x, old.0),
+                    mask.select(y, old.1),
+                    mask.select(z, old.2),
+                )
+            };
+            vectors.set_chunk(c, value);
+        };
+        blend(&mut self.geometric_normal, normal);
+        blend(&mut self.normal, normal);
+        blend(&mut self.ka, splat3(ka));
+        blend(&mut self.kd, splat3(material.kd));
+        blend(&mut self.ks, splat3(material.ks));
+        blend(&mut self.ke, splat3(material.ke));
+        if takes_light {
+            self.takes_light.0[c] |= mask;
+        }
+        if has_specular {
+            self.has_specular.0[c] |= mask;
+        }
+        for k in 0..WIDTH {
+            if same & (1 << k) != 0 {
+                let lane = c * WIDTH + k;
+                self.own_plane[lane] = own_plane;
+                self.ns[lane] = material.ns;
+                self.illumination[lane] = material.illumination;
+                self.mirror[lane] = material.is_mirror();
+            }
+        }
+    }
+
     /// Adds a lane: the hit `index` at `point`, its `N_g`, `N` and `V`, the plane it lies on
     /// if any, its material and the `ka` that material takes there.
     fn push_lane(
@@ -695,6 +926,7 @@ impl Surfaces {
     ) {
         let lane = self.len;
         self.len += 1;
+        self.active |= 1 << lane;
         self.index[lane] = index;
         self.point.set(lane, point);
         self.geometric_normal.set(lane, geometric_normal);
@@ -780,7 +1012,7 @@ impl Surfaces {
         if scene.settings.max_depth > 0 {
             for lane in self.lanes().filter(|&lane| self.mirror[lane]) {
                 let index = self.index[lane];
-                let (ray, Some(hit)) = &hits[index] else {
+                let Some((ray, Some(hit))) = hits.get(index) else {
                     continue;
                 };
                 let material = self.material(lane);
@@ -968,9 +1200,8 @@ impl Surfaces {
                     saturate(arriving.1 * ks.1 * spec) & has_spec,
                     saturate(arriving.2 * ks.2 * spec) & has_spec,
                 );
-                let no_specular = specular.0.simd_eq(zero)
-                    & specular.1.simd_eq(zero)
-                    & specular.2.simd_eq(zero);
+                let no_specular =
+                    specular.0.simd_eq(zero) & specular.1.simd_eq(zero) & specular.2.simd_eq(zero);
                 (specular, no_diffuse & no_specular)
             };
             lanes.diffuse.set_chunk(c, diffuse);
@@ -979,10 +1210,9 @@ impl Surfaces {
         }
     }
 
-    /// The lanes of chunk `c` in use, as bits.
+    /// The active lanes of chunk `c`, as bits.
     fn in_use(&self, c: usize) -> u32 {
-        let used = self.len.saturating_sub(c * WIDTH).min(WIDTH);
-        (1 << used) - 1
+        ((self.active >> (c * WIDTH)) & 0xF) as u32
     }
 
     /// Casts a shadow ray from each lit lane towards `light`, testing `candidates`, and

@@ -196,6 +196,11 @@ impl Tile {
         }
     }
 
+    /// How many pixels it has.
+    fn pixels(&self) -> usize {
+        self.width as usize * self.height as usize
+    }
+
     /// The volume the tile's primary rays pass through. Every sample of pixel `(x, y)` lies in
     /// `[x, x + 1) × [y, y + 1)`, so the tile's rectangle holds them all.
     fn frustum(&self, scene: &Scene) -> Frustum {
@@ -254,36 +259,52 @@ pub fn render_tile(
 ) {
     let settings = &scene.settings;
     let samples = settings.samples.max(1);
-    let hits = &mut scratch.hits;
-    hits.clear();
     let frustum = tile.frustum(scene);
-    match scene.candidates_in_frustum(&frustum) {
-        Candidates::Only(visible) => {
-            packet::trace_primary(scene, tile, &frustum, &visible, &mut scratch.packets, hits);
-        }
-        Candidates::All => tile.for_each_pixel(|x, y| {
-            for sample in 0..samples {
-                let ray = primary_ray(scene, x, y, sample);
-                let hit = scene.closest_hit(&ray, Interval::POSITIVE);
-                hits.push((ray, hit));
-            }
-        }),
-    }
-    stats.primary_rays += hits.len() as u64;
-    let seen = hits
-        .iter()
-        .filter_map(|(ray, hit)| hit.map(|hit| ray.at(hit.t)))
-        .fold(Aabb::EMPTY, Aabb::including);
-    let blockers = shadow_candidates(scene, &seen);
     scratch.values.clear();
-    packet::shade(
-        scene,
-        hits,
-        &blockers,
-        &mut scratch.packets,
-        stats,
-        &mut scratch.values,
-    );
+    match scene.candidates_in_frustum(&frustum) {
+        // Only spheres and planes, in one packet: its lanes are shaded as they are.
+        Candidates::Only(visible)
+            if packet::fits_lanes(scene, tile.pixels() * samples as usize, &visible) =>
+        {
+            let workspace = &mut scratch.packets;
+            let (rays, seen) = packet::trace_lanes(scene, tile, &frustum, &visible, workspace);
+            stats.primary_rays += rays as u64;
+            let blockers = shadow_candidates(scene, &seen);
+            packet::shade_lanes(scene, &blockers, workspace, stats, &mut scratch.values);
+        }
+        candidates => {
+            let hits = &mut scratch.hits;
+            hits.clear();
+            match candidates {
+                Candidates::Only(visible) => {
+                    let workspace = &mut scratch.packets;
+                    packet::trace_primary(scene, tile, &frustum, &visible, workspace, hits);
+                }
+                Candidates::All => tile.for_each_pixel(|x, y| {
+                    for sample in 0..samples {
+                        let ray = primary_ray(scene, x, y, sample);
+                        let hit = scene.closest_hit(&ray, Interval::POSITIVE);
+                        hits.push((ray, hit));
+                    }
+                }),
+            }
+            stats.primary_rays += hits.len() as u64;
+            let seen = hits
+                .iter()
+                .filter_map(|(ray, hit)| hit.map(|hit| ray.at(hit.t)))
+                .fold(Aabb::EMPTY, Aabb::including);
+            let blockers = shadow_candidates(scene, &seen);
+            let workspace = &mut scratch.packets;
+            packet::shade(
+                scene,
+                hits,
+                &blockers,
+                workspace,
+                stats,
+                &mut scratch.values,
+            );
+        }
+    }
     let mut values = scratch.values.iter();
     let mut value = || *values.next().expect("a value for every primary ray");
     tile.for_each_pixel(|x, y| {
