@@ -785,7 +785,10 @@ impl Surfaces {
     fn take_rays(&mut self, scene: &Scene, rays: &RayPacket) -> Aabb {
         self.clear();
         self.len = rays.len.min(PACKET);
-        let mut seen = Aabb::EMPTY;
+        // The box of the points, lane by lane (a lane that met nothing adds nothing).
+        let infinity = f64x4::splat(f64::INFINITY);
+        let mut low = (infinity, infinity, infinity);
+        let mut high = (-infinity, -infinity, -infinity);
         for c in chunks(self.len) {
             let (o, d, t) = (rays.origin.chunk(c), rays.direction.chunk(c), rays.t.0[c]);
             // `Ray::at`: `o + t·d`; and `V = −d`, a flip of the sign bit as `Neg` is.
@@ -796,33 +799,56 @@ impl Surfaces {
             self.to_eye.set_chunk(c, to_eye);
             self.takes_light.0[c] = f64x4::ZERO;
             self.has_specular.0[c] = f64x4::ZERO;
-            let lanes = c * WIDTH..(c * WIDTH + WIDTH).min(self.len);
-            let mut met = 0u32;
-            for lane in lanes.clone() {
-                self.index[lane] = lane;
-                self.mirror[lane] = false;
-                if rays.object[lane] != NO_OBJECT {
-                    met |= 1 << (lane - c * WIDTH);
-                }
+            let in_use = (1u32 << (self.len - c * WIDTH).min(WIDTH)) - 1;
+            let lanes = c * WIDTH..c * WIDTH + WIDTH;
+            let objects = &rays.object[lanes.clone()];
+            let lanes_meeting =
+                |object| (0..WIDTH).fold(0, |bits, k| bits | u32::from(objects[k] == object) << k);
+            let met = !lanes_meeting(NO_OBJECT) & in_use;
+            for (k, index) in self.index[lanes.clone()].iter_mut().enumerate() {
+                *index = c * WIDTH + k;
             }
+            self.mirror[lanes].fill(false);
             self.active |= u64::from(met) << (c * WIDTH);
             let mut rest = met;
             while rest != 0 {
-                let object = rays.object[c * WIDTH + rest.trailing_zeros() as usize];
-                let same = lanes
-                    .clone()
-                    .filter(|&lane| rays.object[lane] == object)
-                    .fold(0, |bits, lane| bits | 1 << (lane - c * WIDTH));
+                let object = objects[rest.trailing_zeros() as usize];
+                let same = lanes_meeting(object) & in_use;
                 rest &= !same;
                 self.take_object(scene, c, object, same, point, to_eye);
             }
-            for k in 0..WIDTH {
-                if met & (1 << k) != 0 {
-                    seen = seen.including(lane_of(point, k));
-                }
-            }
+            let (lowest, highest) = if met == 0xF {
+                (point, point)
+            } else {
+                let met = mask_of(met);
+                (
+                    (
+                        met.select(point.0, infinity),
+                        met.select(point.1, infinity),
+                        met.select(point.2, infinity),
+                    ),
+                    (
+                        met.select(point.0, -infinity),
+                        met.select(point.1, -infinity),
+                        met.select(point.2, -infinity),
+                    ),
+                )
+            };
+            low = (
+                low.0.min(lowest.0),
+                low.1.min(lowest.1),
+                low.2.min(lowest.2),
+            );
+            high = (
+                high.0.max(highest.0),
+                high.1.max(highest.1),
+                high.2.max(highest.2),
+            );
         }
-        seen
+        (0..WIDTH).fold(Aabb::EMPTY, |seen, k| Aabb {
+            min: seen.min.min(lane_of(low, k)),
+            max: seen.max.max(lane_of(high, k)),
+        })
     }
 
     /// The lanes `same` (bits) of chunk `c` met `object`, a sphere or a plane, at `point`,
@@ -903,13 +929,18 @@ impl Surfaces {
         if has_specular {
             self.has_specular.0[c] |= mask;
         }
+        let lanes = c * WIDTH..c * WIDTH + WIDTH;
+        let own_planes = &mut self.own_plane[lanes.clone()];
+        let ns = &mut self.ns[lanes.clone()];
+        let illumination = &mut self.illumination[lanes.clone()];
+        let mirror = &mut self.mirror[lanes];
+        let is_mirror = material.is_mirror();
         for k in 0..WIDTH {
             if same & (1 << k) != 0 {
-                let lane = c * WIDTH + k;
-                self.own_plane[lane] = own_plane;
-                self.ns[lane] = material.ns;
-                self.illumination[lane] = material.illumination;
-                self.mirror[lane] = material.is_mirror();
+                own_planes[k] = own_plane;
+                ns[k] = material.ns;
+                illumination[k] = material.illumination;
+                mirror[k] = is_mirror;
             }
         }
     }
