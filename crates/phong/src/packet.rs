@@ -204,6 +204,7 @@ impl Workspace {
                 specular: Vectors::ZERO,
                 shadow_rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET],
                 shadow_intervals: [Interval::new(0.0, 0.0); PACKET],
+                blockers: Vec::new(),
             },
             diffuse: Vectors::ZERO,
             specular: Vectors::ZERO,
@@ -663,6 +664,8 @@ struct Surfaces {
     to_eye: Vectors,
     /// The plane a lane's point lies on, which its shadow rays cannot meet.
     own_plane: [Option<u32>; PACKET],
+    /// The first few planes that lanes lie on, each with those lanes as bits.
+    planes: ArrayVec<(u32, u64), 4>,
     /// The object's material, with `ka = kd` where it follows `kd`.
     ka: Vectors,
     kd: Vectors,
@@ -698,6 +701,8 @@ struct LightLanes {
     /// together.
     shadow_rays: [Ray; PACKET],
     shadow_intervals: [Interval; PACKET],
+    /// The light's candidate blockers that may block some lit lane.
+    blockers: Vec<u32>,
 }
 
 impl Surfaces {
@@ -710,6 +715,33 @@ impl Surfaces {
     fn clear(&mut self) {
         self.len = 0;
         self.active = 0;
+        self.planes.clear();
+    }
+
+    /// The lanes `bits` lie on the plane `object`.
+    fn note_plane(&mut self, object: u32, bits: u64) {
+        match self.planes.iter_mut().find(|(plane, _)| *plane == object) {
+            Some((_, on)) => *on |= bits,
+            // Past the first few planes the lanes are not noted: such a plane stays among a
+            // light's blockers (`may_block_any`), which is always right.
+            None => {
+                let _ = self.planes.try_push((object, bits));
+            }
+        }
+    }
+
+    /// Whether `object` may block the shadow ray of any of the `lit` lanes (bits): not when
+    /// it is a plane that all of them lie on.
+    fn may_block_any(&self, scene: &Scene, object: u32, lit: u64) -> bool {
+        if !matches!(scene.objects[object as usize].shape, Shape::Plane(_)) {
+            return true;
+        }
+        let on = self
+            .planes
+            .iter()
+            .find(|(plane, _)| *plane == object)
+            .map_or(0, |&(_, on)| on);
+        lit & !on != 0
     }
 
     fn new() -> Self {
@@ -722,6 +754,7 @@ impl Surfaces {
             normal: Vectors::ZERO,
             to_eye: Vectors::ZERO,
             own_plane: [None; PACKET],
+            planes: ArrayVec::new(),
             ka: Vectors::ZERO,
             kd: Vectors::ZERO,
             ks: Vectors::ZERO,
@@ -884,7 +917,10 @@ impl Surfaces {
                 );
                 (n, None)
             }
-            Shape::Plane(plane) => (splat3(plane.normal), Some(object)),
+            Shape::Plane(plane) => {
+                self.note_plane(object, u64::from(same) << (c * WIDTH));
+                (splat3(plane.normal), Some(object))
+            }
             // Never here: meshes are pushed from their surface points.
             Shape::Mesh(_) => return,
         };
@@ -964,6 +1000,9 @@ impl Surfaces {
         self.normal.set(lane, normal);
         self.to_eye.set(lane, to_eye);
         self.own_plane[lane] = own_plane;
+        if let Some(plane) = own_plane {
+            self.note_plane(plane, 1 << lane);
+        }
         self.ka.set(lane, ka);
         self.kd.set(lane, material.kd);
         self.ks.set(lane, material.ks);
@@ -1259,13 +1298,46 @@ impl Surfaces {
         stats: &mut RenderStats,
         lanes: &mut LightLanes,
     ) {
+        let mut lit = 0u64;
         for c in chunks(self.len) {
-            let lit = lanes.lit.0[c].to_bitmask() & self.in_use(c);
-            stats.shadow_rays += u64::from(lit.count_ones());
+            let bits = lanes.lit.0[c].to_bitmask() & self.in_use(c);
+            stats.shadow_rays += u64::from(bits.count_ones());
+            lit |= u64::from(bits) << (c * WIDTH);
         }
-        if !render::may_block(candidates, None) {
+        if lit == 0 || !render::may_block(candidates, None) {
             return;
         }
+        let Candidates::Only(objects) = candidates else {
+            self.cast_shadows(scene, light, &Candidates::All, lanes);
+            return;
+        };
+        // A tile of the ground, with no other object near the light's way: no ray to cast.
+        let mut blockers = std::mem::take(&mut lanes.blockers);
+        blockers.clear();
+        blockers.extend(
+            objects
+                .iter()
+                .copied()
+                .filter(|&object| self.may_block_any(scene, object, lit)),
+        );
+        let blockers = Candidates::Only(blockers);
+        if render::may_block(&blockers, None) {
+            self.cast_shadows(scene, light, &blockers, lanes);
+        }
+        if let Candidates::Only(blockers) = blockers {
+            lanes.blockers = blockers;
+        }
+    }
+
+    /// The shadow rays of [`Surfaces::shadows`], cast from the lit lanes and tested against
+    /// `candidates`.
+    fn cast_shadows(
+        &self,
+        scene: &Scene,
+        light: &Light,
+        candidates: &Candidates,
+        lanes: &mut LightLanes,
+    ) {
         let zero = f64x4::ZERO;
         let offset = f64x4::splat(scene.ray_offset());
         let position = light.position();
