@@ -656,8 +656,12 @@ struct Surfaces {
     /// Which of the hits each lane is.
     index: [usize; PACKET],
     point: Vectors,
-    /// `N_g`, facing the viewer: the side a shadow ray leaves by.
+    /// `N_g`, facing the viewer: the side a shadow ray leaves by. Not kept while
+    /// `normals_agree`.
     geometric_normal: Vectors,
+    /// Whether `N = N_g` in every lane, as on spheres and planes: then a lit lane's shadow
+    /// ray leaves by the side of `N`, and `geometric_normal` is not kept.
+    normals_agree: bool,
     /// `N`, facing the viewer (`N = N_g` on spheres and planes).
     normal: Vectors,
     /// `V = −d`.
@@ -716,6 +720,7 @@ impl Surfaces {
         self.len = 0;
         self.active = 0;
         self.planes.clear();
+        self.normals_agree = true;
     }
 
     /// The lanes `bits` lie on the plane `object`.
@@ -751,6 +756,7 @@ impl Surfaces {
             index: [0; PACKET],
             point: Vectors::ZERO,
             geometric_normal: Vectors::ZERO,
+            normals_agree: true,
             normal: Vectors::ZERO,
             to_eye: Vectors::ZERO,
             own_plane: [None; PACKET],
@@ -808,6 +814,7 @@ impl Surfaces {
             surface.to_eye,
         ];
         let material = &surface.material;
+        self.normals_agree = false;
         self.push_lane(index, vectors, None, material, material.ka);
     }
 
@@ -867,15 +874,16 @@ impl Surfaces {
                     ),
                 )
             };
+            // The points are finite (a hit's `t` is), so no NaN to care for.
             low = (
-                low.0.min(lowest.0),
-                low.1.min(lowest.1),
-                low.2.min(lowest.2),
+                low.0.fast_min(lowest.0),
+                low.1.fast_min(lowest.1),
+                low.2.fast_min(lowest.2),
             );
             high = (
-                high.0.max(highest.0),
-                high.1.max(highest.1),
-                high.2.max(highest.2),
+                high.0.fast_max(highest.0),
+                high.1.fast_max(highest.1),
+                high.2.fast_max(highest.2),
             );
         }
         (0..WIDTH).fold(Aabb::EMPTY, |seen, k| Aabb {
@@ -953,7 +961,6 @@ impl Surfaces {
             };
             vectors.set_chunk(c, value);
         };
-        blend(&mut self.geometric_normal, normal);
         blend(&mut self.normal, normal);
         blend(&mut self.ka, splat3(ka));
         blend(&mut self.kd, splat3(material.kd));
@@ -1355,14 +1362,16 @@ impl Surfaces {
             if lit == 0 {
                 continue;
             }
-            // `render::spawn_ray`: off the surface on the side the ray leaves by.
-            let (n, l, p) = (
-                self.geometric_normal.chunk(c),
-                lanes.to_light.chunk(c),
-                self.point.chunk(c),
-            );
-            let side = dot(l, n).simd_ge(zero).select(f64x4::ONE, -f64x4::ONE);
-            let along = side * offset;
+            // `render::spawn_ray`: off the surface on the side the ray leaves by. Where
+            // `N = N_g`, that is the side of `N` for a lit lane (`N·L > 0`): `+offset`.
+            let (l, p) = (lanes.to_light.chunk(c), self.point.chunk(c));
+            let (n, along) = if self.normals_agree {
+                (self.normal.chunk(c), offset)
+            } else {
+                let n = self.geometric_normal.chunk(c);
+                let side = dot(l, n).simd_ge(zero).select(f64x4::ONE, -f64x4::ONE);
+                (n, side * offset)
+            };
             let origin = (p.0 + along * n.0, p.1 + along * n.1, p.2 + along * n.2);
             let t_max = match position {
                 Some(position) => {
