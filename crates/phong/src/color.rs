@@ -25,31 +25,35 @@ impl Encoding {
     /// `floor(255·I + 0.5)`. A NaN (which the renderer never produces) encodes as 0.
     pub fn encode(self, intensity: f64) -> u8 {
         let clamped = clamp_unit(intensity);
-        let curved = match self {
-            Encoding::Linear => clamped,
-            Encoding::Srgb => srgb_from_linear(clamped),
-        };
-        // `curved` is in [0, 1], so the value is in [0.5, 255.5] and truncation is the floor.
-        (255.0 * curved + 0.5) as u8
+        match self {
+            Encoding::Linear => to_byte(clamped),
+            Encoding::Srgb => to_byte(srgb_from_linear(clamped)),
+        }
     }
 
-    /// The three 8-bit values of a colour.
+    /// The three 8-bit values of a colour (the choice of curve made once for the three).
     pub fn encode_color(self, color: Color) -> [u8; 3] {
-        [
-            self.encode(color.x),
-            self.encode(color.y),
-            self.encode(color.z),
-        ]
+        let channels = color.to_array().map(clamp_unit);
+        match self {
+            Encoding::Linear => channels.map(to_byte),
+            Encoding::Srgb => channels.map(|c| to_byte(srgb_from_linear(c))),
+        }
     }
 }
 
+/// `floor(255·c + 0.5)` for `c` in `[0, 1]`: the value is in `[0.5, 255.5]`, so truncation is
+/// the floor.
+fn to_byte(c: f64) -> u8 {
+    (255.0 * c + 0.5) as u8
+}
+
 /// `I` clamped to `[0, 1]` (SPEC §1: "each channel is clamped to [0, 1]"); NaN becomes 0.
+///
+/// Two comparisons, which a NaN fails: the first makes it 0 (and, for an `I` above 0, the
+/// second is `min(I, 1)`).
 pub fn clamp_unit(intensity: f64) -> f64 {
-    if intensity > 0.0 {
-        intensity.min(1.0)
-    } else {
-        0.0
-    }
+    let above_zero = if intensity > 0.0 { intensity } else { 0.0 };
+    if above_zero < 1.0 { above_zero } else { 1.0 }
 }
 
 /// The sRGB transfer curve (IEC 61966-2-1) for `c` in `[0, 1]`:
