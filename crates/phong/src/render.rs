@@ -230,6 +230,10 @@ pub struct TileScratch {
     values: Vec<Color>,
     /// The arrays of the packets.
     packets: Box<packet::Workspace>,
+    /// The objects the tile's frustum may meet.
+    visible: Candidates,
+    /// For each light, the objects that may block it in the tile.
+    blockers: Vec<Candidates>,
 }
 
 impl Default for TileScratch {
@@ -238,6 +242,8 @@ impl Default for TileScratch {
             hits: Vec::new(),
             values: Vec::new(),
             packets: packet::Workspace::new(),
+            visible: Candidates::Only(Vec::new()),
+            blockers: Vec::new(),
         }
     }
 }
@@ -260,25 +266,30 @@ pub fn render_tile(
     let settings = &scene.settings;
     let samples = settings.samples.max(1);
     let frustum = tile.frustum(scene);
-    scratch.values.clear();
-    match scene.candidates_in_frustum(&frustum) {
+    let TileScratch {
+        hits,
+        values,
+        packets: workspace,
+        visible,
+        blockers,
+    } = scratch;
+    values.clear();
+    scene.candidates_in_frustum_into(&frustum, visible);
+    match visible {
         // Only spheres and planes, in one packet: its lanes are shaded as they are.
         Candidates::Only(visible)
-            if packet::fits_lanes(scene, tile.pixels() * samples as usize, &visible) =>
+            if packet::fits_lanes(scene, tile.pixels() * samples as usize, visible) =>
         {
-            let workspace = &mut scratch.packets;
-            let (rays, seen) = packet::trace_lanes(scene, tile, &frustum, &visible, workspace);
+            let (rays, seen) = packet::trace_lanes(scene, tile, &frustum, visible, workspace);
             stats.primary_rays += rays as u64;
-            let blockers = shadow_candidates(scene, &seen);
-            packet::shade_lanes(scene, &blockers, workspace, stats, &mut scratch.values);
+            shadow_candidates(scene, &seen, blockers);
+            packet::shade_lanes(scene, blockers, workspace, stats, values);
         }
         candidates => {
-            let hits = &mut scratch.hits;
             hits.clear();
             match candidates {
                 Candidates::Only(visible) => {
-                    let workspace = &mut scratch.packets;
-                    packet::trace_primary(scene, tile, &frustum, &visible, workspace, hits);
+                    packet::trace_primary(scene, tile, &frustum, visible, workspace, hits);
                 }
                 Candidates::All => tile.for_each_pixel(|x, y| {
                     for sample in 0..samples {
@@ -293,19 +304,11 @@ pub fn render_tile(
                 .iter()
                 .filter_map(|(ray, hit)| hit.map(|hit| ray.at(hit.t)))
                 .fold(Aabb::EMPTY, Aabb::including);
-            let blockers = shadow_candidates(scene, &seen);
-            let workspace = &mut scratch.packets;
-            packet::shade(
-                scene,
-                hits,
-                &blockers,
-                workspace,
-                stats,
-                &mut scratch.values,
-            );
+            shadow_candidates(scene, &seen, blockers);
+            packet::shade(scene, hits, blockers, workspace, stats, values);
         }
     }
-    let mut values = scratch.values.iter();
+    let mut values = values.iter();
     let mut value = || *values.next().expect("a value for every primary ray");
     tile.for_each_pixel(|x, y| {
         if samples == 1 {
@@ -339,30 +342,34 @@ fn primary_ray(scene: &Scene, x: u32, y: u32, sample: u32) -> Ray {
 }
 
 /// For each light, the objects that may block it at the points of `seen`: those that meet
-/// the [`ShadowVolume`] from `seen` towards the light.
-fn shadow_candidates(scene: &Scene, seen: &Aabb) -> Vec<Candidates> {
+/// the [`ShadowVolume`] from `seen` towards the light. Written over `blockers`, one entry
+/// per light, reusing its lists.
+fn shadow_candidates(scene: &Scene, seen: &Aabb, blockers: &mut Vec<Candidates>) {
     // A shadow ray starts `ray_offset` off its point and ends within `2·ray_offset` of the
     // light (see `is_blocked`); twice that covers both, with the rounding margin on top.
     let slack = 4.0 * scene.ray_offset() + scene.cull_margin();
-    scene
-        .lights
-        .iter()
-        .map(|light| {
-            if seen.is_empty() || !(scene.settings.shadows && light.casts_shadows()) {
-                return Candidates::Only(Vec::new());
+    blockers.resize_with(scene.lights.len(), || Candidates::Only(Vec::new()));
+    for (light, candidates) in scene.lights.iter().zip(blockers.iter_mut()) {
+        if seen.is_empty() || !(scene.settings.shadows && light.casts_shadows()) {
+            match candidates {
+                Candidates::Only(list) => list.clear(),
+                Candidates::All => *candidates = Candidates::Only(Vec::new()),
             }
-            // Hits so far away that the box's size overflows: no volume to cull with.
-            if !seen.diagonal_length().is_finite() {
-                return Candidates::All;
-            }
-            let source = match light {
-                Light::Directional(sun) => LightSource::Towards(-sun.direction),
-                Light::Point(point) => LightSource::At(point.position),
-                Light::Spot(spot) => LightSource::At(spot.position),
-            };
-            scene.candidates_in_shadow_volume(&ShadowVolume::towards(seen, source, slack))
-        })
-        .collect()
+            continue;
+        }
+        // Hits so far away that the box's size overflows: no volume to cull with.
+        if !seen.diagonal_length().is_finite() {
+            *candidates = Candidates::All;
+            continue;
+        }
+        let source = match light {
+            Light::Directional(sun) => LightSource::Towards(-sun.direction),
+            Light::Point(point) => LightSource::At(point.position),
+            Light::Spot(spot) => LightSource::At(spot.position),
+        };
+        let volume = ShadowVolume::towards(seen, source, slack);
+        scene.candidates_in_shadow_volume_into(&volume, candidates);
+    }
 }
 
 /// The linear, unclamped value of pixel `(x, y)`: the mean of its primary rays' intensities.

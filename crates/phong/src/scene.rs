@@ -552,32 +552,53 @@ impl Scene {
 
     /// The objects whose bounds meet `frustum`: the only ones its rays need test.
     pub fn candidates_in_frustum(&self, frustum: &Frustum) -> Candidates {
-        self.candidates(|bound| match bound {
+        let mut candidates = Candidates::All;
+        self.candidates_in_frustum_into(frustum, &mut candidates);
+        candidates
+    }
+
+    /// [`Scene::candidates_in_frustum`], written over `out` (whose list, if it has one, is
+    /// reused: the renderer asks for every tile).
+    pub fn candidates_in_frustum_into(&self, frustum: &Frustum, out: &mut Candidates) {
+        self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => frustum.may_meet(sphere),
             CullBound::Spheres(parts) => parts.iter().any(|part| frustum.may_meet(part)),
             CullBound::Plane(_) => true,
-        })
+        });
     }
 
     /// The objects whose bounds meet `volume`: the only ones that can block its shadow rays.
     pub fn candidates_in_shadow_volume(&self, volume: &ShadowVolume) -> Candidates {
-        self.candidates(|bound| match bound {
+        let mut candidates = Candidates::All;
+        self.candidates_in_shadow_volume_into(volume, &mut candidates);
+        candidates
+    }
+
+    /// [`Scene::candidates_in_shadow_volume`], written over `out` (whose list, if it has one,
+    /// is reused).
+    pub fn candidates_in_shadow_volume_into(&self, volume: &ShadowVolume, out: &mut Candidates) {
+        self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => volume.may_meet(sphere),
             CullBound::Spheres(parts) => parts.iter().any(|part| volume.may_meet(part)),
             CullBound::Plane(plane) => volume.may_meet_plane(plane),
-        })
+        });
     }
 
-    fn candidates(&self, may_meet: impl Fn(&CullBound) -> bool) -> Candidates {
-        match &self.accel.culling {
-            Some(bounds) => Candidates::Only(
-                bounds
-                    .iter()
-                    .filter(|(_, bound)| may_meet(bound))
-                    .map(|&(object, _)| object)
-                    .collect(),
-            ),
-            None => Candidates::All,
+    fn candidates_into(&self, out: &mut Candidates, may_meet: impl Fn(&CullBound) -> bool) {
+        let Some(bounds) = &self.accel.culling else {
+            *out = Candidates::All;
+            return;
+        };
+        let objects = bounds
+            .iter()
+            .filter(|(_, bound)| may_meet(bound))
+            .map(|&(object, _)| object);
+        match out {
+            Candidates::Only(list) => {
+                list.clear();
+                list.extend(objects);
+            }
+            Candidates::All => *out = Candidates::Only(objects.collect()),
         }
     }
 
