@@ -7,9 +7,12 @@
 //! rays, each sphere and plane the tile may see is tested against all of them, and the
 //! equation is evaluated one light at a time for all the hits, shadow rays included (a mesh
 //! hit's surface point, its normals and material, is found by the one-ray code first). A
-//! mesh is met by all the packet's rays at once, primary and then shadow rays, walking its
-//! BVH together ([`Mesh::intersect_bundle`], [`Mesh::occludes_bundle`]). What does not fit
-//! lanes stays scalar, lane by lane, with the one-ray code: powers, spot cones, Blinn-Phong's
+//! tile that sees only spheres and planes keeps its hits where its rays are, lane `i` being
+//! ray `i` ([`trace_lanes`], [`shade_lanes`]); other tiles list their hits and fill the
+//! lanes from the list ([`trace_primary`], [`shade`]). A mesh is met by all the packet's
+//! rays at once, primary and then shadow rays, walking its BVH together
+//! ([`Mesh::intersect_bundle`], [`Mesh::occludes_bundle`]). What does not fit lanes stays
+//! scalar, lane by lane, with the one-ray code: powers, spot cones, Blinn-Phong's
 //! halfway vector, the triangle tests, Gouraud shading (lit at the corners), mirrors.
 //!
 //! Every lane computes exactly the operations of the one-ray path, in the same order (each
