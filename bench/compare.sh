@@ -1,13 +1,21 @@
 #!/usr/bin/env bash
 # Times phong against POV-Ray 3.7 on the benchmark scenes of the project's shared/bench folder.
 #
-#     bench/compare.sh [spheres|bunny|dragon|all] [--runs N]
+#     bench/compare.sh [spheres|bunny|dragon|all] [--runs N] [--no-warmup]
 #
 # Both renderers run whole process to whole process (parse the scene, render 1920×1080 at one
 # sample per pixel, write the PNG), on 2 threads each, as shared/bench/README.md prescribes for
 # POV-Ray. The two are interleaved, one run of each per round, so that a change in the machine's
 # load during the run falls on both alike. One untimed run of each comes first: it warms the page
 # cache and tells whether phong supports the scene at all.
+#
+# Each timed run comes right after an untimed run of the same command (hyperfine's --warmup 1),
+# for both renderers alike. On this project's machines (virtual machines), a process that
+# follows one which freed much memory pays for first touching its own memory again: phong's
+# system time on "dragon" goes from 0.05-0.08 s to 0.6-0.85 s right after a POV-Ray run (or
+# after any process that touched and freed 3 GB), most of it in the kernel zeroing pages. The
+# warm-up run makes each timed run start from the state that the program itself leaves behind,
+# which is what a user running it twice sees. --no-warmup times each run cold, as before.
 #
 # Timing is done by hyperfine when it is installed (one `--runs 1` call per run, read back from
 # its --export-json), else by bash's own clock ($EPOCHREALTIME). Raw times go to
@@ -19,13 +27,14 @@ set -euo pipefail
 export LC_ALL=C # $EPOCHREALTIME and awk must agree on the decimal point
 
 usage() {
-    echo "usage: bench/compare.sh [spheres|bunny|dragon|all] [--runs N]" >&2
+    echo "usage: bench/compare.sh [spheres|bunny|dragon|all] [--runs N] [--no-warmup]" >&2
     exit 2
 }
 
 # --- Arguments ---------------------------------------------------------------------------
 which_scenes=all
 runs=5
+warmup=yes
 while (($#)); do
     case "$1" in
     spheres | bunny | dragon | all) which_scenes=$1 ;;
@@ -35,6 +44,7 @@ while (($#)); do
         shift
         ;;
     --runs=*) runs=${1#--runs=} ;;
+    --no-warmup) warmup=no ;;
     -h | --help) usage ;;
     *)
         echo "error: unknown argument '$1'" >&2
@@ -108,8 +118,10 @@ time_once() {
         for word in "$@"; do
             quoted+="'${word//\'/\'\\\'\'}' "
         done
-        hyperfine --shell=none --runs 1 --style basic --export-json "$scratch/run.json" \
-            "$quoted" >>"$scratch/log" 2>&1 || {
+        local warmups=0
+        [[ $warmup == yes ]] && warmups=1
+        hyperfine --shell=none --warmup "$warmups" --runs 1 --style basic \
+            --export-json "$scratch/run.json" "$quoted" >>"$scratch/log" 2>&1 || {
             echo "error: this run failed under hyperfine: $*" >&2
             exit 1
         }
@@ -127,6 +139,12 @@ time_once() {
                 printf "%.6f", sum }' "$1"
         }
         local start end
+        if [[ $warmup == yes ]]; then
+            "$@" >>"$scratch/log" 2>&1 || {
+                echo "error: this run failed: $*" >&2
+                exit 1
+            }
+        fi
         times >"$scratch/times.before"
         start=$EPOCHREALTIME
         "$@" >>"$scratch/log" 2>&1 || {
@@ -172,7 +190,7 @@ make_pov_mesh() {
 echo "== machine: $(nproc) cores, load before: $(cut -d' ' -f1-3 /proc/loadavg)"
 echo "== phong $(git -C "$root" rev-parse --short HEAD 2>/dev/null || echo '(no git)')," \
     "$("$phong" --version 2>/dev/null | head -n1); $(povray --version 2>&1 | grep -m1 '^POV-Ray');" \
-    "timer: $timer; $runs timed runs each"
+    "timer: $timer; $runs timed runs each, warm-up before each: $warmup"
 
 rows=()
 for scene in "${scenes[@]}"; do
