@@ -659,11 +659,11 @@ struct Surfaces {
     /// Which of the hits each lane is.
     index: [usize; PACKET],
     point: Vectors,
-    /// `N_g`, facing the viewer: the side a shadow ray leaves by. Not kept while
-    /// `normals_agree`.
+    /// `N_g`, facing the viewer: the side a shadow ray leaves by. Not read while
+    /// `normals_agree` (and not written by [`Surfaces::take_rays`]).
     geometric_normal: Vectors,
     /// Whether `N = N_g` in every lane, as on spheres and planes: then a lit lane's shadow
-    /// ray leaves by the side of `N`, and `geometric_normal` is not kept.
+    /// ray leaves by the side of `N`.
     normals_agree: bool,
     /// `N`, facing the viewer (`N = N_g` on spheres and planes).
     normal: Vectors,
