@@ -8,7 +8,7 @@ mod plot;
 mod report;
 mod sweep;
 
-use std::io::IsTerminal;
+use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
 use std::sync::Arc;
@@ -33,6 +33,16 @@ static ALLOCATOR: huge_pages::HugePageAllocator = huge_pages::HugePageAllocator;
 const BUILTIN_SCENE: &str = include_str!("builtin.toml");
 
 fn main() -> ExitCode {
+    // First, before any code that may use the instructions in question: one static message,
+    // as formatting one may already move values through AVX registers.
+    if !phong::cpu::can_run_this_build() {
+        let _ = std::io::stderr().write_all(
+            b"error: this phong was built for CPUs with instructions that this one lacks \
+              (x86-64-v3: AVX2, FMA, BMI2, ...); build it for any x86-64 with \
+              RUSTFLAGS=\"-C target-cpu=x86-64\" cargo build --release\n",
+        );
+        return ExitCode::from(2);
+    }
     let cli = Cli::parse();
     let result = match cli.command {
         Command::Render(args) => run_render(&args),

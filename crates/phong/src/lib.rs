@@ -44,6 +44,7 @@ pub mod accel;
 pub mod aov;
 pub mod camera;
 pub mod color;
+pub mod cpu;
 pub mod cull;
 pub mod explain;
 pub mod geometry;

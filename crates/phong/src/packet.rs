@@ -3,7 +3,8 @@
 //! [`crate::render`] follows one ray at a time from the camera to its pixel. This module takes
 //! the same path with up to [`PACKET`] rays at once, kept as arrays of coordinates (one array
 //! for the `x` of every ray, one for the `y`, …) in SIMD values of four lanes
-//! ([`wide::f64x4`]: two SSE2 instructions on any x86-64). The camera makes all the primary
+//! ([`wide::f64x4`]: one AVX instruction in the workspace's x86-64-v3 build, two SSE2 ones
+//! in a build for any x86-64; see [`crate::cpu`]). The camera makes all the primary
 //! rays, each sphere and plane the tile may see is tested against all of them, and the
 //! equation is evaluated one light at a time for all the hits, shadow rays included (a mesh
 //! hit's surface point, its normals and material, is found by the one-ray code first). A
