@@ -11,8 +11,8 @@ mod sweep;
 use std::io::{IsTerminal, Write};
 use std::path::{Path, PathBuf};
 use std::process::ExitCode;
-use std::sync::Arc;
 use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::{Arc, Mutex};
 use std::time::Instant;
 
 use anyhow::{Context, Result};
@@ -20,6 +20,7 @@ use clap::Parser;
 
 use args::{CheckArgs, Cli, Command, ExplainArgs, ModelArg, PlotCommand, RenderArgs, ViewerArg};
 use phong::aov::{Aov, render_aovs};
+use phong::image::PngStream;
 use phong::io::scene_file::{SceneOptions, load_scene_with_limits, parse_scene_with};
 use phong::render::{RenderControl, render};
 use phong::scene::{RenderOverrides, Scene};
@@ -120,6 +121,21 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     if !aovs.is_empty() {
         return write_with_aovs(&scene, &aovs, &output, args.quiet, started);
     }
+    // A PNG is encoded while the rows below are rendered, into memory, and written when
+    // the render is complete; the float formats are written from the finished image.
+    let png = if format == output::ImageFormat::Png {
+        let (width, height) = (scene.settings.width, scene.settings.height);
+        let stream = PngStream::new(width, height).context("cannot start the PNG encoder")?;
+        Some(Mutex::new(stream))
+    } else {
+        None
+    };
+    let encode_rows = |rows: &[u8]| {
+        if let Some(png) = &png {
+            let mut png = png.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
+            png.write_rows(rows);
+        }
+    };
     let rendered = pool.install(|| {
         render(
             &scene,
@@ -127,12 +143,24 @@ fn run_render(args: &RenderArgs) -> Result<()> {
                 progress: Some(&on_row),
                 cancel: Some(&cancel),
                 eight_bit_only: format == output::ImageFormat::Png,
+                rows_in_order: png
+                    .as_ref()
+                    .map(|_| &encode_rows as &(dyn Fn(&[u8]) + Sync)),
             },
         )
     });
     progress.finish();
     let (image, stats) = rendered.context("interrupted; no image was written")?;
-    output::save(&image, &output)?;
+    match png {
+        Some(png) => {
+            let png = png
+                .into_inner()
+                .unwrap_or_else(|poisoned| poisoned.into_inner());
+            let encoded = png.finish();
+            output::write_atomically(&output, |out| Ok(out.write_all(&encoded?)?))?;
+        }
+        None => output::save(&image, &output)?,
+    }
     let seconds = started.elapsed().as_secs_f64();
     if !args.quiet {
         eprintln!("{}", report::summary(&scene, &stats, seconds, &output));

@@ -141,11 +141,7 @@ impl Framebuffer {
     /// # Errors
     /// When the encoder or the writer fails.
     pub fn write_png(&self, out: impl Write) -> Result<(), EncodeError> {
-        let mut encoder = png::Encoder::new(out, self.width, self.height);
-        encoder.set_color(png::ColorType::Rgb);
-        encoder.set_depth(png::BitDepth::Eight);
-        encoder.set_compression(png::Compression::Fastest);
-        let mut writer = encoder.write_header()?;
+        let mut writer = png_encoder(out, self.width, self.height).write_header()?;
         writer.write_image_data(&self.encoded)?;
         writer.finish()?;
         Ok(())
@@ -192,6 +188,102 @@ impl Framebuffer {
         image.write().non_parallel().to_buffered(&mut bytes)?;
         out.write_all(bytes.get_ref())?;
         Ok(())
+    }
+}
+
+/// An 8-bit RGB PNG encoder with [`Framebuffer::write_png`]'s settings.
+fn png_encoder<W: Write>(out: W, width: u32, height: u32) -> png::Encoder<'static, W> {
+    let mut encoder = png::Encoder::new(out, width, height);
+    encoder.set_color(png::ColorType::Rgb);
+    encoder.set_depth(png::BitDepth::Eight);
+    encoder.set_compression(png::Compression::Fastest);
+    encoder
+}
+
+/// A PNG encoded into memory row by row, as a render finishes its rows
+/// ([`crate::render::RenderControl::rows_in_order`]), so that the encoding overlaps the
+/// rendering of the rows below instead of following the whole render. The pixels are
+/// [`Framebuffer::write_png`]'s, with the same filter and compression; only the split of the
+/// compressed data into `IDAT` chunks may differ.
+pub struct PngStream {
+    writer: png::StreamWriter<'static, SharedBytes>,
+    bytes: SharedBytes,
+    /// The first error met while writing rows, reported by [`PngStream::finish`].
+    error: Option<EncodeError>,
+}
+
+/// The file's bytes, shared by the encoder that appends to them (it keeps its writer to the
+/// end) and the [`PngStream`] that hands them out.
+#[derive(Clone, Default)]
+struct SharedBytes(std::sync::Arc<std::sync::Mutex<Vec<u8>>>);
+
+impl SharedBytes {
+    fn bytes(&self) -> std::sync::MutexGuard<'_, Vec<u8>> {
+        self.0
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
+}
+
+impl Write for SharedBytes {
+    fn write(&mut self, data: &[u8]) -> io::Result<usize> {
+        self.bytes().extend_from_slice(data);
+        Ok(data.len())
+    }
+
+    fn flush(&mut self) -> io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::fmt::Debug for PngStream {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.debug_struct("PngStream")
+            .field("error", &self.error)
+            .finish_non_exhaustive()
+    }
+}
+
+impl PngStream {
+    /// Bytes of compressed data per `IDAT` chunk: a 1080p render takes a few chunks.
+    const CHUNK: usize = 1 << 18;
+
+    /// Starts a `width × height` PNG (its signature and header).
+    ///
+    /// # Errors
+    /// When the size is not one a PNG can have.
+    pub fn new(width: u32, height: u32) -> Result<Self, EncodeError> {
+        let bytes = SharedBytes::default();
+        let writer = png_encoder(bytes.clone(), width, height)
+            .write_header()?
+            .into_stream_writer_with_size(Self::CHUNK)?;
+        Ok(Self {
+            writer,
+            bytes,
+            error: None,
+        })
+    }
+
+    /// Encodes the next whole rows of the image, three bytes a pixel, from the top down.
+    pub fn write_rows(&mut self, rows: &[u8]) {
+        if self.error.is_none()
+            && let Err(error) = self.writer.write_all(rows)
+        {
+            self.error = Some(error.into());
+        }
+    }
+
+    /// Ends the PNG once every row was written, and returns the file's bytes.
+    ///
+    /// # Errors
+    /// The first error of [`PngStream::write_rows`], or rows missing.
+    pub fn finish(self) -> Result<Vec<u8>, EncodeError> {
+        if let Some(error) = self.error {
+            return Err(error);
+        }
+        // The end chunk is written when the encoder is dropped, here.
+        self.writer.finish()?;
+        Ok(std::mem::take(&mut *self.bytes.bytes()))
     }
 }
 

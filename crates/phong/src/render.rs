@@ -8,6 +8,7 @@
 //! so bands of them run on every core with the `parallel` feature, and the image is
 //! bit-identical whatever the number of threads.
 
+use std::sync::Mutex;
 use std::sync::atomic::{AtomicBool, AtomicU64, Ordering};
 
 use crate::color::Color;
@@ -62,6 +63,69 @@ pub struct RenderControl<'a> {
     /// unwritten, and [`Framebuffer::has_linear`] is false. Its pages are then never touched:
     /// at 1080p that is 25 MB less memory and some 6,000 page faults fewer.
     pub eight_bit_only: bool,
+    /// Called with the 8-bit RGB values of finished rows (row after row, three bytes a pixel),
+    /// from the top of the image down, each row once, as soon as it and every row above it
+    /// are done; never twice at the same time. So a PNG can be encoded while the rows below
+    /// are still being rendered. On cancellation the calls stop.
+    pub rows_in_order: Option<&'a RowsHook<'a>>,
+}
+
+/// What [`RenderControl::rows_in_order`] calls: the 8-bit RGB values of whole rows.
+pub type RowsHook<'a> = dyn Fn(&[u8]) + Sync + 'a;
+
+/// Hands finished bands of rows to [`RenderControl::rows_in_order`] in image order: a band
+/// that finishes before the ones above it waits here until they are done too.
+///
+/// A thread that finishes a band leaves it in `waiting` and, if no other thread is handing
+/// bands on at that moment, hands on every band that is next in turn; otherwise it goes
+/// back to rendering at once, and the thread that is handing on takes its band too.
+struct RowsInOrder<'a, 'h> {
+    hook: &'h RowsHook<'h>,
+    waiting: Mutex<Waiting<'a>>,
+    /// Held by the one thread that calls `hook`, so that its calls are one at a time.
+    handing_on: Mutex<()>,
+}
+
+/// The next band to hand on, and the finished bands below it.
+struct Waiting<'a> {
+    next: usize,
+    finished: Vec<Option<&'a [u8]>>,
+}
+
+impl<'a> Waiting<'a> {
+    /// The next band in turn, if it is finished; it is then counted as handed on.
+    fn take_next(&mut self) -> Option<&'a [u8]> {
+        let rows = self.finished.get_mut(self.next)?.take()?;
+        self.next += 1;
+        Some(rows)
+    }
+
+    fn next_is_finished(&self) -> bool {
+        self.finished.get(self.next).is_some_and(Option::is_some)
+    }
+}
+
+impl<'a> RowsInOrder<'a, '_> {
+    fn band_finished(&self, band: usize, rows: &'a [u8]) {
+        self.waiting_state().finished[band] = Some(rows);
+        // A band left after the handing-on thread looked for it, but before it let go, would
+        // be missed: so look again after letting go.
+        while let Ok(handing_on) = self.handing_on.try_lock() {
+            while let Some(rows) = self.waiting_state().take_next() {
+                (self.hook)(rows);
+            }
+            drop(handing_on);
+            if !self.waiting_state().next_is_finished() {
+                return;
+            }
+        }
+    }
+
+    fn waiting_state(&self) -> std::sync::MutexGuard<'_, Waiting<'a>> {
+        self.waiting
+            .lock()
+            .unwrap_or_else(|poisoned| poisoned.into_inner())
+    }
 }
 
 /// Renders the scene with its own settings.
@@ -116,7 +180,20 @@ pub fn render(
         Some(stats)
     };
     let (linear_bands, encoded_bands) = framebuffer.bands_mut(side);
-    let band_stats = for_each_band(linear_bands, encoded_bands, &render_band);
+    let rows_in_order = control.rows_in_order.map(|hook| RowsInOrder {
+        hook,
+        waiting: Mutex::new(Waiting {
+            next: 0,
+            finished: vec![None; encoded_bands.len()],
+        }),
+        handing_on: Mutex::new(()),
+    });
+    let band_stats = for_each_band(
+        linear_bands,
+        encoded_bands,
+        &render_band,
+        rows_in_order.as_ref(),
+    );
     let mut total = RenderStats::default();
     for stats in band_stats {
         total.add(&stats.ok_or(Cancelled)?);
@@ -135,31 +212,45 @@ fn tile_side(samples: u32) -> u32 {
     side
 }
 
-/// Runs `render_band` on every band of rows, in parallel when the `parallel` feature is on.
+/// Runs `render_band` on every band of rows, in parallel when the `parallel` feature is on,
+/// and hands each finished band to `rows_in_order`.
+///
+/// The bands are handed out from the top down, one to each thread that is free
+/// (`par_bridge`), so that they finish roughly in order and [`RenderControl::rows_in_order`]
+/// seldom waits.
 #[cfg(feature = "parallel")]
 fn for_each_band<'a, F>(
     linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
     encoded_bands: std::slice::ChunksMut<'a, u8>,
     render_band: &F,
+    rows_in_order: Option<&RowsInOrder<'a, '_>>,
 ) -> Vec<Option<RenderStats>>
 where
     F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats> + Sync,
 {
     use rayon::prelude::*;
-    let bands: Vec<_> = linear_bands.zip(encoded_bands).collect();
-    bands
-        .into_par_iter()
+    linear_bands
+        .zip(encoded_bands)
         .enumerate()
-        .map(|(band, (linear, encoded))| render_band(band as u32, linear, encoded))
+        .par_bridge()
+        .map(|(band, (linear, encoded))| {
+            let stats = render_band(band as u32, linear, encoded)?;
+            if let Some(rows_in_order) = rows_in_order {
+                rows_in_order.band_finished(band, encoded);
+            }
+            Some(stats)
+        })
         .collect()
 }
 
-/// Runs `render_band` on every band of rows, one after the other.
+/// Runs `render_band` on every band of rows, one after the other, and hands each finished
+/// band to `rows_in_order`.
 #[cfg(not(feature = "parallel"))]
 fn for_each_band<'a, F>(
     linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
     encoded_bands: std::slice::ChunksMut<'a, u8>,
     render_band: &F,
+    rows_in_order: Option<&RowsInOrder<'a, '_>>,
 ) -> Vec<Option<RenderStats>>
 where
     F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats>,
@@ -167,7 +258,13 @@ where
     linear_bands
         .zip(encoded_bands)
         .enumerate()
-        .map(|(band, (linear, encoded))| render_band(band as u32, linear, encoded))
+        .map(|(band, (linear, encoded))| {
+            let stats = render_band(band as u32, linear, encoded)?;
+            if let Some(rows_in_order) = rows_in_order {
+                rows_in_order.band_finished(band, encoded);
+            }
+            Some(stats)
+        })
         .collect()
 }
 
@@ -729,5 +826,36 @@ pub(crate) fn may_block(candidates: &Candidates, except: Option<u32>) -> bool {
             [only] => Some(*only) != except,
             _ => true,
         },
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn bands_finished_out_of_order_are_handed_on_in_order() {
+        let handed_on = Mutex::new(Vec::new());
+        let hook = |rows: &[u8]| handed_on.lock().unwrap().push(rows[0]);
+        let rows_in_order = RowsInOrder {
+            hook: &hook,
+            waiting: Mutex::new(Waiting {
+                next: 0,
+                finished: vec![None; 4],
+            }),
+            handing_on: Mutex::new(()),
+        };
+        let bands: [&[u8]; 4] = [&[0], &[1], &[2], &[3]];
+        rows_in_order.band_finished(2, bands[2]);
+        assert!(
+            handed_on.lock().unwrap().is_empty(),
+            "band 2 waits for 0 and 1"
+        );
+        rows_in_order.band_finished(0, bands[0]);
+        assert_eq!(*handed_on.lock().unwrap(), [0]);
+        rows_in_order.band_finished(3, bands[3]);
+        assert_eq!(*handed_on.lock().unwrap(), [0]);
+        rows_in_order.band_finished(1, bands[1]);
+        assert_eq!(*handed_on.lock().unwrap(), [0, 1, 2, 3]);
     }
 }

@@ -3,9 +3,10 @@
 //! The scene has a bit of everything whose evaluation order could leak into the result:
 //! three kinds of light, shadows, mirrors that see each other, and several samples per pixel.
 
-use phong::image::Framebuffer;
+use phong::image::{Framebuffer, PngStream};
 use phong::io::parse_scene;
 use phong::render::{RenderControl, render};
+use std::sync::atomic::Ordering;
 
 mod common;
 use common::scene_text::{SPOT_OVERHEAD, demo_camera, plane, point_light, render_table, sphere};
@@ -128,4 +129,75 @@ fn a_render_for_a_png_alone_has_the_same_eight_bit_values() {
     let mut same = Vec::new();
     full.write_png(&mut same).unwrap();
     assert_eq!(png, same);
+}
+
+#[test]
+fn rows_in_order_hands_on_every_row_once_from_the_top_down() {
+    let mut scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
+    // Many bands of eight rows, so that threads finish them out of order.
+    scene.settings.height = 203;
+    for threads in [1, 2, 7] {
+        let received = std::sync::Mutex::new(Vec::new());
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let inside = std::sync::atomic::AtomicBool::new(false);
+        let hook = |rows: &[u8]| {
+            assert!(!inside.swap(true, Ordering::SeqCst), "two calls at once");
+            assert_eq!(rows.len() % (3 * scene.settings.width as usize), 0);
+            received.lock().unwrap().extend_from_slice(rows);
+            calls.fetch_add(1, Ordering::SeqCst);
+            inside.store(false, Ordering::SeqCst);
+        };
+        let control = RenderControl {
+            rows_in_order: Some(&hook),
+            ..RenderControl::default()
+        };
+        let (image, _) = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render(&scene, control))
+            .unwrap();
+        assert_eq!(received.into_inner().unwrap(), image.encoded_bytes());
+        assert_eq!(
+            calls.into_inner(),
+            203usize.div_ceil(8),
+            "{threads} threads"
+        );
+    }
+}
+
+#[test]
+fn a_png_encoded_row_by_row_has_the_pixels_of_one_encoded_at_the_end() {
+    let mut scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
+    scene.settings.height = 61;
+    let stream = std::sync::Mutex::new(PngStream::new(scene.settings.width, 61).unwrap());
+    let hook = |rows: &[u8]| stream.lock().unwrap().write_rows(rows);
+    let control = RenderControl {
+        rows_in_order: Some(&hook),
+        ..RenderControl::default()
+    };
+    let (image, _) = render(&scene, control).unwrap();
+    let streamed = stream.into_inner().unwrap().finish().unwrap();
+    let mut at_the_end = Vec::new();
+    image.write_png(&mut at_the_end).unwrap();
+    assert_eq!(decode_png(&streamed), decode_png(&at_the_end));
+    assert_eq!(decode_png(&streamed).0, image.encoded_bytes());
+}
+
+#[test]
+fn a_png_stream_missing_rows_is_an_error() {
+    let mut stream = PngStream::new(4, 3).unwrap();
+    stream.write_rows(&[0; 3 * 4 * 2]);
+    assert!(stream.finish().is_err());
+}
+
+/// The 8-bit RGB values of a PNG, and its size.
+fn decode_png(bytes: &[u8]) -> (Vec<u8>, u32, u32) {
+    let mut reader = png::Decoder::new(std::io::Cursor::new(bytes))
+        .read_info()
+        .unwrap();
+    let mut pixels = vec![0; reader.output_buffer_size().unwrap()];
+    let info = reader.next_frame(&mut pixels).unwrap();
+    assert_eq!(info.color_type, png::ColorType::Rgb);
+    (pixels, info.width, info.height)
 }
