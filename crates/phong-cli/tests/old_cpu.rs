@@ -2,9 +2,8 @@
 //! what to do, with exit status 2, instead of dying of an illegal instruction.
 //!
 //! The older CPU is emulated by `qemu-x86_64 -cpu Nehalem` (no AVX) and `-cpu SandyBridge`
-//! (AVX but no AVX2, FMA or BMI); `.ci/run` installs it (Debian's `qemu-user`). Where it is
-//! not installed, or the build is one for any x86-64, there is nothing to check and the test
-//! says so.
+//! (AVX but no AVX2, FMA or BMI); `.ci/run` installs it (Debian's `qemu-user`), and on CI
+//! its absence fails the test. A build for any x86-64 must instead render there.
 
 use std::process::Command;
 
@@ -16,42 +15,46 @@ fn emulator_present() -> bool {
 }
 
 #[test]
-fn an_older_cpu_gets_a_message_and_status_2() {
-    if !cfg!(all(target_arch = "x86_64", target_feature = "avx2")) {
-        eprintln!("skipped: this build runs on any x86-64");
-        return;
-    }
+fn an_older_cpu_gets_a_message_and_status_2_or_the_image() {
     if !emulator_present() {
-        eprintln!("skipped: qemu-x86_64 is not installed (apt-get install qemu-user)");
+        // CI installs the emulator (`.ci/run`), so there its absence is a failure; elsewhere
+        // (a fresh clone on a machine without it) there is no old CPU to run on.
+        assert!(
+            std::env::var_os("CI").is_none(),
+            "qemu-x86_64 is missing on CI; .ci/run installs it (apt-get install qemu-user)"
+        );
+        eprintln!("not run: qemu-x86_64 is not installed (apt-get install qemu-user)");
         return;
     }
+    let built_for_avx2 = cfg!(all(target_arch = "x86_64", target_feature = "avx2"));
     let phong = assert_cmd::cargo::cargo_bin("phong");
     let folder = tempfile::tempdir().expect("a temporary folder");
     for cpu in ["Nehalem", "SandyBridge"] {
         let output = Command::new("qemu-x86_64")
             .args(["-cpu", cpu])
             .arg(&phong)
-            .args([
-                "render",
-                "--width",
-                "8",
-                "--height",
-                "8",
-                "-o",
-                "never-written.png",
-            ])
+            .args(["render", "--width", "8", "--height", "8", "-o", "image.png"])
             .current_dir(folder.path())
             .output()
             .expect("qemu-x86_64 runs");
         let stderr = String::from_utf8_lossy(&output.stderr);
-        assert_eq!(output.status.code(), Some(2), "{cpu}: {stderr}");
-        assert!(
-            stderr.contains("built for CPUs with instructions that this one lacks")
-                && stderr.contains("RUSTFLAGS=\"-C target-cpu=x86-64\""),
-            "{cpu}: {stderr}"
-        );
+        let image = folder.path().join("image.png");
+        if built_for_avx2 {
+            // The x86-64-v3 build (the workspace's): turned away, with what to do.
+            assert_eq!(output.status.code(), Some(2), "{cpu}: {stderr}");
+            assert!(
+                stderr.contains("built for CPUs with instructions that this one lacks")
+                    && stderr.contains("RUSTFLAGS=\"-C target-cpu=x86-64\""),
+                "{cpu}: {stderr}"
+            );
+            assert!(!image.exists(), "{cpu}: an image was written");
+        } else {
+            // A build for any x86-64 runs there.
+            assert!(output.status.success(), "{cpu}: {stderr}");
+            assert!(image.exists(), "{cpu}: no image");
+            std::fs::remove_file(&image).unwrap();
+        }
     }
-    assert!(!folder.path().join("never-written.png").exists());
 }
 
 #[test]
