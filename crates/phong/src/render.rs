@@ -215,10 +215,9 @@ fn tile_side(samples: u32) -> u32 {
 /// Runs `render_band` on every band of rows, in parallel when the `parallel` feature is on,
 /// and hands each finished band to `rows_in_order`.
 ///
-/// The bands are handed out from the top down, one to each thread that is free
+/// In parallel the bands are handed out from the top down, one to each thread that is free
 /// (`par_bridge`), so that they finish roughly in order and [`RenderControl::rows_in_order`]
 /// seldom waits.
-#[cfg(feature = "parallel")]
 fn for_each_band<'a, F>(
     linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
     encoded_bands: std::slice::ChunksMut<'a, u8>,
@@ -228,44 +227,22 @@ fn for_each_band<'a, F>(
 where
     F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats> + Sync,
 {
-    use rayon::prelude::*;
-    linear_bands
-        .zip(encoded_bands)
-        .enumerate()
-        .par_bridge()
-        .map(|(band, (linear, encoded))| {
+    let bands = linear_bands.zip(encoded_bands).enumerate();
+    let render_and_hand_on =
+        |(band, (linear, encoded)): (usize, (&'a mut [[f32; 3]], &'a mut [u8]))| {
             let stats = render_band(band as u32, linear, encoded)?;
             if let Some(rows_in_order) = rows_in_order {
                 rows_in_order.band_finished(band, encoded);
             }
             Some(stats)
-        })
-        .collect()
-}
-
-/// Runs `render_band` on every band of rows, one after the other, and hands each finished
-/// band to `rows_in_order`.
-#[cfg(not(feature = "parallel"))]
-fn for_each_band<'a, F>(
-    linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
-    encoded_bands: std::slice::ChunksMut<'a, u8>,
-    render_band: &F,
-    rows_in_order: Option<&RowsInOrder<'a, '_>>,
-) -> Vec<Option<RenderStats>>
-where
-    F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats>,
-{
-    linear_bands
-        .zip(encoded_bands)
-        .enumerate()
-        .map(|(band, (linear, encoded))| {
-            let stats = render_band(band as u32, linear, encoded)?;
-            if let Some(rows_in_order) = rows_in_order {
-                rows_in_order.band_finished(band, encoded);
-            }
-            Some(stats)
-        })
-        .collect()
+        };
+    #[cfg(feature = "parallel")]
+    {
+        use rayon::prelude::*;
+        bands.par_bridge().map(render_and_hand_on).collect()
+    }
+    #[cfg(not(feature = "parallel"))]
+    bands.map(render_and_hand_on).collect()
 }
 
 /// A rectangle of pixels rendered together.
