@@ -186,8 +186,12 @@ const MAX_CULLED_OBJECTS: usize = 64;
 #[derive(Clone, Debug, PartialEq)]
 enum CullBound {
     Sphere(BoundingSphere),
-    /// A mesh: spheres around patches of its surface (see [`BoundingSphere::around_parts_of`]).
-    Spheres(Vec<BoundingSphere>),
+    /// A mesh: one sphere around its box, tested first (most tiles' volumes miss it), then
+    /// spheres around patches of its surface (see [`BoundingSphere::around_parts_of`]).
+    Spheres {
+        whole: BoundingSphere,
+        parts: Vec<BoundingSphere>,
+    },
     Plane(Plane),
 }
 
@@ -374,9 +378,10 @@ fn culling_bounds(objects: &[Object]) -> Vec<(u32, CullBound)> {
                     radius: sphere.radius,
                 }),
                 Shape::Plane(plane) => CullBound::Plane(plane.clone()),
-                Shape::Mesh(mesh) => {
-                    CullBound::Spheres(BoundingSphere::around_parts_of(mesh, MESH_CULL_PARTS))
-                }
+                Shape::Mesh(mesh) => CullBound::Spheres {
+                    whole: BoundingSphere::around(&mesh.bounds()),
+                    parts: BoundingSphere::around_parts_of(mesh, MESH_CULL_PARTS),
+                },
             };
             (index as u32, bound)
         })
@@ -562,7 +567,9 @@ impl Scene {
     pub fn candidates_in_frustum_into(&self, frustum: &Frustum, out: &mut Candidates) {
         self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => frustum.may_meet(sphere),
-            CullBound::Spheres(parts) => parts.iter().any(|part| frustum.may_meet(part)),
+            CullBound::Spheres { whole, parts } => {
+                frustum.may_meet(whole) && parts.iter().any(|part| frustum.may_meet(part))
+            }
             CullBound::Plane(_) => true,
         });
     }
@@ -579,7 +586,9 @@ impl Scene {
     pub fn candidates_in_shadow_volume_into(&self, volume: &ShadowVolume, out: &mut Candidates) {
         self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => volume.may_meet(sphere),
-            CullBound::Spheres(parts) => parts.iter().any(|part| volume.may_meet(part)),
+            CullBound::Spheres { whole, parts } => {
+                volume.may_meet(whole) && parts.iter().any(|part| volume.may_meet(part))
+            }
             CullBound::Plane(plane) => volume.may_meet_plane(plane),
         });
     }

@@ -16,6 +16,7 @@
 
 use arrayvec::ArrayVec;
 use glam::{Vec3A, Vec4};
+use wide::f32x8;
 
 use crate::math::{Aabb, Interval, Ray};
 
@@ -228,24 +229,27 @@ impl BvhRay {
 /// The most rays in a [`BundleRays`].
 pub const BUNDLE: usize = 64;
 
-/// The rays of a bundle prepared for [`Bvh::closest_hits`]: ray `4g + k` is lane `k` of
+/// The rays of a bundle prepared for [`Bvh::closest_hits`]: ray `8g + k` is lane `k` of
 /// group `g`. They all go the same way along each axis (or not at all), so that one choice
 /// of a box's near and far sides serves every lane.
 #[derive(Clone, Debug)]
 pub struct BundleRays {
     len: usize,
-    groups: [RayGroup; BUNDLE / 4],
+    groups: [RayGroup; BUNDLE / GROUP],
     negative: [bool; 3],
     /// The first ray's direction, for the order of a node's children.
     direction: Vec4,
 }
 
-/// Four rays' [`BvhRay`]s, coordinate by coordinate.
+/// Rays per SIMD value of a bundle's box tests: eight `f32` lanes, one AVX register.
+const GROUP: usize = 8;
+
+/// Eight rays' [`BvhRay`]s, coordinate by coordinate.
 #[derive(Clone, Copy, Debug, Default)]
 struct RayGroup {
-    origin: [Vec4; 3],
-    inverse_direction: [Vec4; 3],
-    widened_inverse: [Vec4; 3],
+    origin: [f32x8; 3],
+    inverse_direction: [f32x8; 3],
+    widened_inverse: [f32x8; 3],
 }
 
 impl BundleRays {
@@ -256,19 +260,21 @@ impl BundleRays {
         let first = BvhRay::new(rays.first()?);
         let mut bundle = Self {
             len: rays.len(),
-            groups: [RayGroup::default(); BUNDLE / 4],
+            groups: [RayGroup::default(); BUNDLE / GROUP],
             negative: first.negative,
             direction: rays[0].direction.as_vec3().extend(0.0),
         };
-        for (group, four) in bundle.groups.iter_mut().zip(rays.chunks(4)) {
+        for (group, eight) in bundle.groups.iter_mut().zip(rays.chunks(GROUP)) {
             // Unused lanes repeat the group's first ray; their answers are never read.
-            let lane_rays: [BvhRay; 4] =
-                std::array::from_fn(|k| BvhRay::new(four.get(k).unwrap_or(&four[0])));
+            let lane_rays: [BvhRay; GROUP] =
+                std::array::from_fn(|k| BvhRay::new(eight.get(k).unwrap_or(&eight[0])));
             if lane_rays.iter().any(|ray| ray.negative != bundle.negative) {
                 return None;
             }
-            let lanes = |field: fn(&BvhRay) -> [f32; 3]| -> [Vec4; 3] {
-                std::array::from_fn(|axis| Vec4::from_array(lane_rays.map(|ray| field(&ray)[axis])))
+            let lanes = |field: fn(&BvhRay) -> [f32; 3]| -> [f32x8; 3] {
+                std::array::from_fn(|axis| {
+                    f32x8::from_array(lane_rays.map(|ray| field(&ray)[axis]))
+                })
             };
             *group = RayGroup {
                 origin: lanes(|ray| ray.origin),
@@ -294,27 +300,28 @@ impl BundleRays {
             if node.child[slot] == EMPTY_SLOT {
                 continue;
             }
-            let side = |side: usize, axis: usize| Vec4::splat(node.slabs[side][axis][slot]);
-            let low = std::array::from_fn::<Vec4, 3, _>(|axis| {
+            let side = |side: usize, axis: usize| f32x8::splat(node.slabs[side][axis][slot]);
+            let low = std::array::from_fn::<f32x8, 3, _>(|axis| {
                 side(usize::from(self.negative[axis]), axis)
             });
-            let high = std::array::from_fn::<Vec4, 3, _>(|axis| {
+            let high = std::array::from_fn::<f32x8, 3, _>(|axis| {
                 side(usize::from(!self.negative[axis]), axis)
             });
             for (g, group) in self.groups.iter().enumerate() {
-                let lanes = (mask >> (4 * g)) & 0xF;
+                let lanes = (mask >> (GROUP * g)) & 0xFF;
                 if lanes == 0 {
                     continue;
                 }
-                let mut near = Vec4::from_slice(&t_min[4 * g..4 * g + 4]);
-                let mut far = Vec4::from_slice(&bounds[4 * g..4 * g + 4]);
+                let mut near = lanes_of(t_min, g);
+                let mut far = lanes_of(bounds, g);
                 for axis in 0..3 {
                     let t_low = (low[axis] - group.origin[axis]) * group.inverse_direction[axis];
                     let t_high = (high[axis] - group.origin[axis]) * group.widened_inverse[axis];
-                    near = t_low.max(near);
-                    far = t_high.min(far);
+                    near = max_keeping_on_nan(near, t_low);
+                    far = min_keeping_on_nan(far, t_high);
                 }
-                *met |= (u64::from(near.cmple(far).bitmask()) & lanes) << (4 * g);
+                let passed = u64::from(near.simd_le(far).to_bitmask() as u8);
+                *met |= (passed & lanes) << (GROUP * g);
             }
         }
         met
@@ -417,6 +424,36 @@ fn first_bits(len: usize) -> u64 {
     } else {
         (1u64 << len) - 1
     }
+}
+
+/// Lanes `8g..8g + 8` of a bundle's per-ray bounds.
+#[inline(always)]
+fn lanes_of(values: &[f32; BUNDLE], g: usize) -> f32x8 {
+    let mut lanes = [0.0; GROUP];
+    lanes.copy_from_slice(&values[GROUP * g..GROUP * g + GROUP]);
+    f32x8::from_array(lanes)
+}
+
+/// `max(old, new)`, keeping `old` where `new` is NaN (`0·∞` on a slab boundary), which
+/// leaves that axis unconstrained: conservative. With SSE or AVX one `maxps` does it, as it
+/// returns its second operand when either is NaN.
+#[inline(always)]
+fn max_keeping_on_nan(old: f32x8, new: f32x8) -> f32x8 {
+    #[cfg(target_feature = "sse")]
+    let kept = new.fast_max(old);
+    #[cfg(not(target_feature = "sse"))]
+    let kept = old.max(new);
+    kept
+}
+
+/// `min(old, new)`, keeping `old` where `new` is NaN, as [`max_keeping_on_nan`].
+#[inline(always)]
+fn min_keeping_on_nan(old: f32x8, new: f32x8) -> f32x8 {
+    #[cfg(target_feature = "sse")]
+    let kept = new.fast_min(old);
+    #[cfg(not(target_feature = "sse"))]
+    let kept = old.min(new);
+    kept
 }
 
 /// `x` rounded up to an `f32`, so that an `f32` comparison against it never cuts off a
