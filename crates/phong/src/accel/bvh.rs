@@ -426,6 +426,25 @@ fn first_bits(len: usize) -> u64 {
     }
 }
 
+/// Rays per group of a bundle's primitive tests: four `f64` lanes.
+pub const QUAD: usize = 4;
+
+/// The quads of a bundle that hold rays of `mask`, each with its rays as bits (bit `k`: ray
+/// `4q + k`), in order.
+#[inline(always)]
+fn quads(mask: u64) -> impl Iterator<Item = (usize, u32)> {
+    let mut rest = mask;
+    std::iter::from_fn(move || {
+        if rest == 0 {
+            return None;
+        }
+        let q = rest.trailing_zeros() as usize / QUAD;
+        let lanes = ((rest >> (QUAD * q)) & 0xF) as u32;
+        rest &= !(0xF << (QUAD * q));
+        Some((q, lanes))
+    })
+}
+
 /// Lanes `8g..8g + 8` of a bundle's per-ray bounds.
 #[inline(always)]
 fn lanes_of(values: &[f32; BUNDLE], g: usize) -> f32x8 {
@@ -698,15 +717,17 @@ impl Bvh {
     /// the same `t` the first in the build's order.
     ///
     /// The rays walk the tree together. At a node, each child's box is tested against the
-    /// rays still looking there, four in one SIMD value, with the arithmetic of the one-ray
+    /// rays still looking there, eight in one SIMD value, with the arithmetic of the one-ray
     /// walk (so each ray meets the boxes it meets alone); the children met by any ray are
     /// visited, nearest first along the first ray, each with the rays that met it, and a
-    /// leaf's primitives are tested for each of those rays in turn. A ray's answer is the
-    /// closest of the primitives it is tested against, ties to the first in the build's
-    /// order: what the one-ray walk finds, whichever order the leaves come in.
+    /// leaf's primitives are tested in turn against those rays, four at a time. A ray's
+    /// answer is the closest of the primitives it is tested against, ties to the first in the
+    /// build's order: what the one-ray walk finds, whichever order the leaves come in.
     ///
-    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`, as `intersect` does for
-    /// [`Bvh::closest_hit`]; `intervals[k]` is ray `k`'s interval.
+    /// `intersect(q, lanes, i, intervals)` tests primitive `i` for the rays `4q + k` of the
+    /// quad `q` whose bit `k` is set in `lanes`, ray `4q + k` within `intervals[k]`, and
+    /// gives each one's hit distance, as `intersect` does for [`Bvh::closest_hit`];
+    /// `intervals[k]` is ray `k`'s interval.
     pub fn closest_hits<F>(
         &self,
         entry: Entry,
@@ -715,7 +736,7 @@ impl Bvh {
         closest: &mut [Option<(usize, f64)>],
         mut intersect: F,
     ) where
-        F: FnMut(usize, usize, Interval) -> Option<f64>,
+        F: FnMut(usize, u32, usize, &[Interval; QUAD]) -> [Option<f64>; QUAD],
     {
         let len = rays.len.min(intervals.len()).min(closest.len());
         closest[..len].fill(None);
@@ -724,6 +745,7 @@ impl Bvh {
         }
         let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
         ranges[..len].copy_from_slice(&intervals[..len]);
+        let mut found: [Option<(usize, f64)>; BUNDLE] = [None; BUNDLE];
         // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
         let (t_min, mut bounds) = bounds_in_lanes(&intervals[..len], pruning_bound);
         let all = first_bits(len);
@@ -751,16 +773,20 @@ impl Bvh {
                     continue;
                 }
                 let first = node.child[slot] as usize;
-                let mut each = rays_met;
-                while each != 0 {
-                    let k = each.trailing_zeros() as usize;
-                    each &= each - 1;
-                    for primitive in first..first + node.count[slot] as usize {
-                        let range = tie_breaking(ranges[k], closest[k], primitive);
-                        if let Some(t) = intersect(k, primitive, range) {
-                            ranges[k].max = t;
-                            bounds[k] = pruning_bound(t);
-                            closest[k] = Some((primitive, t));
+                for primitive in first..first + node.count[slot] as usize {
+                    for (q, lanes) in quads(rays_met) {
+                        let range: [Interval; QUAD] = std::array::from_fn(|k| {
+                            let ray = QUAD * q + k;
+                            tie_breaking(ranges[ray], found[ray], primitive)
+                        });
+                        let hits = intersect(q, lanes, primitive, &range);
+                        for (k, hit) in hits.into_iter().enumerate() {
+                            let ray = QUAD * q + k;
+                            if let Some(t) = hit.filter(|_| lanes & (1 << k) != 0) {
+                                ranges[ray].max = t;
+                                bounds[ray] = pruning_bound(t);
+                                found[ray] = Some((primitive, t));
+                            }
                         }
                     }
                 }
@@ -773,6 +799,7 @@ impl Bvh {
                 visit = Some(nearest);
             }
         }
+        closest[..len].copy_from_slice(&found[..len]);
     }
 
     /// [`Bvh::any_hit`] for every ray of a bundle at once, walking together as in
@@ -780,16 +807,19 @@ impl Bvh {
     /// first hit; until then it meets the boxes it meets alone, so it finds a hit if and only
     /// if it finds one alone.
     ///
-    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`; `intervals[k]` is ray
-    /// `k`'s interval.
+    /// `intersect(q, lanes, i, intervals)` tests primitive `i` for the rays `4q + k` of the
+    /// quad `q` whose bit `k` is set in `lanes`, within `intervals[k]`, and gives the bits
+    /// of those it meets; `intervals[k]` is ray `k`'s interval.
     pub fn any_hits<F>(&self, rays: &BundleRays, intervals: &[Interval], mut intersect: F) -> u64
     where
-        F: FnMut(usize, usize, Interval) -> bool,
+        F: FnMut(usize, u32, usize, &[Interval; QUAD]) -> u32,
     {
         let len = rays.len.min(intervals.len());
         if self.nodes.is_empty() || len == 0 {
             return 0;
         }
+        let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
+        ranges[..len].copy_from_slice(&intervals[..len]);
         let (t_min, t_max) = bounds_in_lanes(&intervals[..len], up);
         let all = first_bits(len);
         let mut blocked = 0u64;
@@ -809,14 +839,13 @@ impl Bvh {
                     continue;
                 }
                 let first = node.child[slot] as usize;
-                let mut each = rays_met & !blocked;
-                while each != 0 {
-                    let k = each.trailing_zeros() as usize;
-                    each &= each - 1;
-                    if (first..first + node.count[slot] as usize)
-                        .any(|primitive| intersect(k, primitive, intervals[k]))
-                    {
-                        blocked |= 1 << k;
+                for primitive in first..first + node.count[slot] as usize {
+                    for (q, lanes) in quads(rays_met & !blocked) {
+                        let range: &[Interval; QUAD] = ranges[QUAD * q..QUAD * q + QUAD]
+                            .try_into()
+                            .expect("a quad of intervals");
+                        let hits = intersect(q, lanes, primitive, range) & lanes;
+                        blocked |= u64::from(hits) << (QUAD * q);
                     }
                 }
             }

@@ -4,11 +4,11 @@
 
 use arrayvec::ArrayVec;
 
-use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry};
+use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
-    ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
+    ShearedQuad, ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
 };
 use crate::math::{Aabb, Interval, Ray, Vec3};
 use crate::mesh::{MeshData, NO_INDEX};
@@ -343,18 +343,26 @@ impl Mesh {
         let Some(bundle) = BundleRays::new(&rays[..len]) else {
             return false;
         };
-        let sheared: ArrayVec<ShearedRay, BUNDLE> =
-            rays[..len].iter().map(ShearedRay::new).collect();
+        let quads: ArrayVec<ShearedQuad, { BUNDLE / QUAD }> =
+            rays[..len].chunks(QUAD).map(ShearedQuad::new).collect();
         hits[..len].fill(None);
         let mut closest = [None; BUNDLE];
         let intervals = &intervals[..len];
-        self.bvh
-            .closest_hits(entry, &bundle, intervals, &mut closest, |k, t, interval| {
-                let [p0, p1, p2] = self.corners(t);
-                let hit = intersect_triangle(&sheared[k], p0, p1, p2, interval)?;
-                hits[k] = Some((t, hit));
-                Some(hit.t)
-            });
+        self.bvh.closest_hits(
+            entry,
+            &bundle,
+            intervals,
+            &mut closest,
+            |q, lanes, t, ranges| {
+                let found = quads[q].intersect(lanes, self.corners(t), ranges);
+                for (k, hit) in found.iter().enumerate() {
+                    if let Some(hit) = hit {
+                        hits[QUAD * q + k] = Some((t, *hit));
+                    }
+                }
+                found.map(|hit| hit.map(|hit| hit.t))
+            },
+        );
         true
     }
 
@@ -395,12 +403,14 @@ impl Mesh {
     pub fn occludes_bundle(&self, rays: &[Ray], intervals: &[Interval]) -> Option<u64> {
         let len = rays.len().min(BUNDLE).min(intervals.len());
         let bundle = BundleRays::new(&rays[..len])?;
-        let sheared: ArrayVec<ShearedRay, BUNDLE> =
-            rays[..len].iter().map(ShearedRay::new).collect();
-        Some(self.bvh.any_hits(&bundle, intervals, |k, t, interval| {
-            let [p0, p1, p2] = self.corners(t);
-            intersect_triangle(&sheared[k], p0, p1, p2, interval).is_some()
-        }))
+        let quads: ArrayVec<ShearedQuad, { BUNDLE / QUAD }> =
+            rays[..len].chunks(QUAD).map(ShearedQuad::new).collect();
+        Some(
+            self.bvh
+                .any_hits(&bundle, intervals, |q, lanes, t, ranges| {
+                    quads[q].meets(lanes, self.corners(t), ranges)
+                }),
+        )
     }
 
     /// The closest hit found by testing every triangle: the twin of [`Mesh::intersect`] for

@@ -7,6 +7,8 @@
 //! the same way, so a ray through the edge is never missed by both: closed meshes have no
 //! cracks. Everything is in `f64`.
 
+use wide::f64x4;
+
 use crate::math::{Interval, Ray, Vec3};
 
 /// A ray prepared for triangle tests: the axis permutation and shear of Woop et al.
@@ -198,6 +200,171 @@ fn intersect_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
     })
 }
 
+/// Four rays prepared for triangle tests together ([`ShearedQuad::intersect`]): each lane
+/// does the arithmetic of [`intersect_triangle`] for its ray, operation for operation, so
+/// each ray gets the answer it gets alone, bit for bit.
+#[derive(Clone, Copy, Debug)]
+pub struct ShearedQuad {
+    /// Each lane's permutation.
+    axes: [Axes; 4],
+    /// Whether the four share their permutation (the usual case for a bundle, which goes
+    /// one way), so that a triangle is tested in all four lanes at once.
+    shared_axes: bool,
+    /// The lanes' origins and shears, coordinate by coordinate.
+    origin: [f64x4; 3],
+    shear: [f64x4; 3],
+}
+
+/// What the four lanes of one triangle test found: the lanes hit (bit `k`: lane `k`), and
+/// for each lane its distance and unnormalised barycentric weights.
+struct QuadHits {
+    hit: u32,
+    t: f64x4,
+    weights: [f64x4; 3],
+    determinant: f64x4,
+}
+
+impl ShearedQuad {
+    /// The quad of `rays` (one to four; a missing lane repeats the first ray, and its answers
+    /// are never given).
+    pub fn new(rays: &[Ray]) -> Self {
+        let mut axes = [Axes::Xyz; 4];
+        let mut origin = [[0.0; 4]; 3];
+        let mut shear = [[0.0; 4]; 3];
+        for k in 0..4 {
+            let ray = ShearedRay::new(rays.get(k).unwrap_or(&rays[0]));
+            axes[k] = ray.axes;
+            for axis in 0..3 {
+                origin[axis][k] = ray.origin[axis];
+                shear[axis][k] = ray.shear[axis];
+            }
+        }
+        Self {
+            axes,
+            shared_axes: axes.iter().all(|&lane| lane == axes[0]),
+            origin: origin.map(f64x4::from_array),
+            shear: shear.map(f64x4::from_array),
+        }
+    }
+
+    /// Lane `k` as a ray of its own.
+    fn ray(&self, k: usize) -> ShearedRay {
+        let lane =
+            |v: &[f64x4; 3]| Vec3::new(v[0].as_array()[k], v[1].as_array()[k], v[2].as_array()[k]);
+        ShearedRay {
+            origin: lane(&self.origin),
+            axes: self.axes[k],
+            shear: lane(&self.shear),
+        }
+    }
+
+    /// [`intersect_triangle`] for the lanes among `lanes` (bit `k`: lane `k`), lane `k`
+    /// within `intervals[k]`; `None` for the others.
+    #[inline(always)]
+    pub fn intersect(
+        &self,
+        lanes: u32,
+        corners: [Vec3; 3],
+        intervals: &[Interval; 4],
+    ) -> [Option<TriangleHit>; 4] {
+        let mut found = [None; 4];
+        match self.shared_axes && lanes.count_ones() > 1 {
+            true => {
+                let hits = self.test(corners, intervals);
+                let t = hits.t.to_array();
+                let [u, v, w] = hits.weights.map(f64x4::to_array);
+                let determinant = hits.determinant.to_array();
+                for (k, found) in found.iter_mut().enumerate() {
+                    if hits.hit & lanes & (1 << k) != 0 {
+                        let d = determinant[k];
+                        *found = Some(TriangleHit {
+                            t: t[k],
+                            barycentric: [u[k] / d, v[k] / d, w[k] / d],
+                        });
+                    }
+                }
+            }
+            false => {
+                let [p0, p1, p2] = corners;
+                for (k, found) in found.iter_mut().enumerate() {
+                    if lanes & (1 << k) != 0 {
+                        *found = intersect_triangle(&self.ray(k), p0, p1, p2, intervals[k]);
+                    }
+                }
+            }
+        }
+        found
+    }
+
+    /// The lanes among `lanes` whose ray meets the triangle within `intervals[k]`, as bits:
+    /// [`ShearedQuad::intersect`] without the hits' weights.
+    #[inline(always)]
+    pub fn meets(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
+        match self.shared_axes && lanes.count_ones() > 1 {
+            true => self.test(corners, intervals).hit & lanes,
+            false => {
+                let [p0, p1, p2] = corners;
+                (0..4)
+                    .filter(|&k| {
+                        lanes & (1 << k) != 0
+                            && intersect_triangle(&self.ray(k), p0, p1, p2, intervals[k]).is_some()
+                    })
+                    .fold(0, |bits, k| bits | 1 << k)
+            }
+        }
+    }
+}
+
+impl ShearedQuad {
+    #[inline(always)]
+    fn test(&self, corners: [Vec3; 3], intervals: &[Interval; 4]) -> QuadHits {
+        match self.axes[0] {
+            Axes::Yzx => self.test_in_frame::<1, 2, 0>(corners, intervals),
+            Axes::Zyx => self.test_in_frame::<2, 1, 0>(corners, intervals),
+            Axes::Zxy => self.test_in_frame::<2, 0, 1>(corners, intervals),
+            Axes::Xzy => self.test_in_frame::<0, 2, 1>(corners, intervals),
+            Axes::Xyz => self.test_in_frame::<0, 1, 2>(corners, intervals),
+            Axes::Yxz => self.test_in_frame::<1, 0, 2>(corners, intervals),
+        }
+    }
+
+    /// [`intersect_in_frame`] in four lanes: the same operations in the same order.
+    #[inline(always)]
+    fn test_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
+        &self,
+        [p0, p1, p2]: [Vec3; 3],
+        intervals: &[Interval; 4],
+    ) -> QuadHits {
+        let relative = |p: Vec3, axis: usize| f64x4::splat(p[axis]) - self.origin[axis];
+        let in_frame = |p: Vec3| [relative(p, KX), relative(p, KY), relative(p, KZ)];
+        let ([a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]) =
+            (in_frame(p0), in_frame(p1), in_frame(p2));
+        let [shear_x, shear_y, shear_z] = self.shear;
+        let (ax, ay) = (a_x - shear_x * a_z, a_y - shear_y * a_z);
+        let (bx, by) = (b_x - shear_x * b_z, b_y - shear_y * b_z);
+        let (cx, cy) = (c_x - shear_x * c_z, c_y - shear_y * c_z);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = f64x4::ZERO;
+        let some_negative = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
+        let some_positive = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
+        let determinant = u + v + w;
+        let (az, bz, cz) = (shear_z * a_z, shear_z * b_z, shear_z * c_z);
+        let t = (u * az + v * bz + w * cz) / determinant;
+        let min = f64x4::from(intervals.map(|interval| interval.min));
+        let max = f64x4::from(intervals.map(|interval| interval.max));
+        let inside = min.simd_lt(t) & t.simd_lt(max) & determinant.simd_ne(zero);
+        let straddles = (some_negative & some_positive).to_bitmask();
+        QuadHits {
+            hit: inside.to_bitmask() & !straddles & 0xF,
+            t,
+            weights: [u, v, w],
+            determinant,
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -303,5 +470,72 @@ mod tests {
             intersect_triangle(&ray, P0, P1, P2, Interval::new(0.0, 4.0)),
             None
         );
+    }
+
+    /// Each lane of a quad's test against what its ray finds alone, bit for bit, for the
+    /// lanes asked about (`None` or no bit for the others).
+    fn assert_quad_matches_alone(rays: &[Ray], corners: [Vec3; 3], intervals: [Interval; 4]) {
+        let quad = ShearedQuad::new(rays);
+        let [p0, p1, p2] = corners;
+        for lanes in 1..16u32 {
+            let found = quad.intersect(lanes, corners, &intervals);
+            let met = quad.meets(lanes, corners, &intervals);
+            for (k, ray) in rays.iter().enumerate() {
+                let alone = intersect_triangle(&ShearedRay::new(ray), p0, p1, p2, intervals[k]);
+                let asked = lanes & (1 << k) != 0;
+                assert_eq!(found[k], alone.filter(|_| asked), "lane {k} of {lanes:b}");
+                assert_eq!(met & (1 << k) != 0, asked && alone.is_some(), "lane {k}");
+            }
+        }
+    }
+
+    #[test]
+    fn four_rays_down_at_once_find_what_each_finds_alone() {
+        // Inside, outside, through the edge p1–p2 and through the corner p0: one frame.
+        let rays = [
+            down(0.25, 0.5),
+            down(0.8, 0.8),
+            down(0.5, 0.5),
+            down(0.0, 0.0),
+        ];
+        assert_quad_matches_alone(&rays, [P0, P1, P2], [Interval::POSITIVE; 4]);
+        // The interval of lane 0 ends before the hit at t = 5.
+        let intervals = [
+            Interval::new(0.0, 4.0),
+            Interval::POSITIVE,
+            Interval::POSITIVE,
+            Interval::POSITIVE,
+        ];
+        assert_quad_matches_alone(&rays, [P0, P1, P2], intervals);
+    }
+
+    #[test]
+    fn four_rays_in_different_frames_still_find_what_each_finds_alone() {
+        let towards = |d: Vec3| Ray::new(Vec3::new(0.2, 0.5, 0.2) - 5.0 * d, d);
+        let rays = [
+            towards(Vec3::new(0.0, -1.0, 0.0)),
+            towards(Vec3::new(0.6, -0.8, 0.0)),
+            towards(Vec3::new(0.8, -0.6, 0.0).normalize()),
+            towards(Vec3::new(0.0, -0.6, -0.8)),
+        ];
+        let quad = ShearedQuad::new(&rays);
+        assert!(!quad.shared_axes);
+        assert_quad_matches_alone(&rays, [P0, P1, P2], [Interval::POSITIVE; 4]);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn a_quad_of_random_rays_finds_what_each_finds_alone(
+            origin in proptest::array::uniform3(-2.0f64..2.0),
+            aims in proptest::array::uniform4(proptest::array::uniform3(-0.6f64..0.6)),
+            corners in proptest::array::uniform3(proptest::array::uniform3(-1.0f64..1.0)),
+            ends in proptest::array::uniform4(0.5f64..6.0),
+        ) {
+            let origin = Vec3::from_array(origin) + Vec3::new(0.0, 0.0, 4.0);
+            let rays = aims.map(|aim| Ray::new(origin, (Vec3::from_array(aim) - origin).normalize()));
+            let corners = corners.map(Vec3::from_array);
+            assert_quad_matches_alone(&rays, corners, ends.map(|end| Interval::new(0.0, end)));
+            assert_quad_matches_alone(&rays[..2], corners, [Interval::POSITIVE; 4]);
+        }
     }
 }
