@@ -2,8 +2,6 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use arrayvec::ArrayVec;
-
 use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
@@ -343,8 +341,7 @@ impl Mesh {
         let Some(bundle) = BundleRays::new(&rays[..len]) else {
             return false;
         };
-        let quads: ArrayVec<ShearedQuad, { BUNDLE / QUAD }> =
-            rays[..len].chunks(QUAD).map(ShearedQuad::new).collect();
+        let mut quads = Quads::of(&rays[..len]);
         hits[..len].fill(None);
         let mut closest = [None; BUNDLE];
         let intervals = &intervals[..len];
@@ -354,7 +351,7 @@ impl Mesh {
             intervals,
             &mut closest,
             |q, lanes, t, ranges| {
-                let found = quads[q].intersect(lanes, self.corners(t), ranges);
+                let found = quads.get(q).intersect(lanes, self.corners(t), ranges);
                 for (k, hit) in found.iter().enumerate() {
                     if let Some(hit) = hit {
                         hits[QUAD * q + k] = Some((t, *hit));
@@ -403,12 +400,11 @@ impl Mesh {
     pub fn occludes_bundle(&self, rays: &[Ray], intervals: &[Interval]) -> Option<u64> {
         let len = rays.len().min(BUNDLE).min(intervals.len());
         let bundle = BundleRays::new(&rays[..len])?;
-        let quads: ArrayVec<ShearedQuad, { BUNDLE / QUAD }> =
-            rays[..len].chunks(QUAD).map(ShearedQuad::new).collect();
+        let mut quads = Quads::of(&rays[..len]);
         Some(
             self.bvh
                 .any_hits(&bundle, intervals, |q, lanes, t, ranges| {
-                    quads[q].meets(lanes, self.corners(t), ranges)
+                    quads.get(q).meets(lanes, self.corners(t), ranges)
                 }),
         )
     }
@@ -507,6 +503,31 @@ impl Mesh {
                 .map(|(&i, w)| w * to_vec3(&self.colors[i as usize]))
                 .sum(),
         )
+    }
+}
+
+/// A bundle's rays in quads for the triangle tests, each prepared when a leaf first needs
+/// it: many of a bundle's rays reach no leaf (those that pass beside the model).
+struct Quads<'a> {
+    rays: &'a [Ray],
+    prepared: [Option<ShearedQuad>; BUNDLE / QUAD],
+}
+
+impl<'a> Quads<'a> {
+    fn of(rays: &'a [Ray]) -> Self {
+        Self {
+            rays,
+            prepared: [None; BUNDLE / QUAD],
+        }
+    }
+
+    /// Quad `q`: rays `4q..4q + 4` (those of them there are).
+    #[inline(always)]
+    fn get(&mut self, q: usize) -> &ShearedQuad {
+        let rays = self.rays;
+        self.prepared[q].get_or_insert_with(|| {
+            ShearedQuad::new(&rays[QUAD * q..(QUAD * q + QUAD).min(rays.len())])
+        })
     }
 }
 
