@@ -720,14 +720,12 @@ impl Bvh {
     /// rays still looking there, eight in one SIMD value, with the arithmetic of the one-ray
     /// walk (so each ray meets the boxes it meets alone); the children met by any ray are
     /// visited, nearest first along the first ray, each with the rays that met it, and a
-    /// leaf's primitives are tested in turn against those rays, four at a time. A ray's
-    /// answer is the closest of the primitives it is tested against, ties to the first in the
-    /// build's order: what the one-ray walk finds, whichever order the leaves come in.
+    /// leaf's primitives are tested for each of those rays in turn. A ray's answer is the
+    /// closest of the primitives it is tested against, ties to the first in the build's
+    /// order: what the one-ray walk finds, whichever order the leaves come in.
     ///
-    /// `intersect(q, lanes, i, intervals)` tests primitive `i` for the rays `4q + k` of the
-    /// quad `q` whose bit `k` is set in `lanes`, ray `4q + k` within `intervals[k]`, and
-    /// gives each one's hit distance, as `intersect` does for [`Bvh::closest_hit`];
-    /// `intervals[k]` is ray `k`'s interval.
+    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`, as `intersect` does for
+    /// [`Bvh::closest_hit`]; `intervals[k]` is ray `k`'s interval.
     pub fn closest_hits<F>(
         &self,
         entry: Entry,
@@ -736,7 +734,7 @@ impl Bvh {
         closest: &mut [Option<(usize, f64)>],
         mut intersect: F,
     ) where
-        F: FnMut(usize, u32, usize, &[Interval; QUAD]) -> [Option<f64>; QUAD],
+        F: FnMut(usize, usize, Interval) -> Option<f64>,
     {
         let len = rays.len.min(intervals.len()).min(closest.len());
         closest[..len].fill(None);
@@ -745,7 +743,6 @@ impl Bvh {
         }
         let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
         ranges[..len].copy_from_slice(&intervals[..len]);
-        let mut found: [Option<(usize, f64)>; BUNDLE] = [None; BUNDLE];
         // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
         let (t_min, mut bounds) = bounds_in_lanes(&intervals[..len], pruning_bound);
         let all = first_bits(len);
@@ -773,20 +770,16 @@ impl Bvh {
                     continue;
                 }
                 let first = node.child[slot] as usize;
-                for primitive in first..first + node.count[slot] as usize {
-                    for (q, lanes) in quads(rays_met) {
-                        let range: [Interval; QUAD] = std::array::from_fn(|k| {
-                            let ray = QUAD * q + k;
-                            tie_breaking(ranges[ray], found[ray], primitive)
-                        });
-                        let hits = intersect(q, lanes, primitive, &range);
-                        for (k, hit) in hits.into_iter().enumerate() {
-                            let ray = QUAD * q + k;
-                            if let Some(t) = hit.filter(|_| lanes & (1 << k) != 0) {
-                                ranges[ray].max = t;
-                                bounds[ray] = pruning_bound(t);
-                                found[ray] = Some((primitive, t));
-                            }
+                let mut each = rays_met;
+                while each != 0 {
+                    let k = each.trailing_zeros() as usize;
+                    each &= each - 1;
+                    for primitive in first..first + node.count[slot] as usize {
+                        let range = tie_breaking(ranges[k], closest[k], primitive);
+                        if let Some(t) = intersect(k, primitive, range) {
+                            ranges[k].max = t;
+                            bounds[k] = pruning_bound(t);
+                            closest[k] = Some((primitive, t));
                         }
                     }
                 }
@@ -799,7 +792,6 @@ impl Bvh {
                 visit = Some(nearest);
             }
         }
-        closest[..len].copy_from_slice(&found[..len]);
     }
 
     /// [`Bvh::any_hit`] for every ray of a bundle at once, walking together as in

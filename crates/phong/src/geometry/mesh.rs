@@ -341,25 +341,19 @@ impl Mesh {
         let Some(bundle) = BundleRays::new(&rays[..len]) else {
             return false;
         };
-        let mut quads = Quads::of(&rays[..len]);
+        // Each ray prepared for the triangle tests when a leaf first needs it.
+        let mut sheared: [Option<ShearedRay>; BUNDLE] = [None; BUNDLE];
         hits[..len].fill(None);
         let mut closest = [None; BUNDLE];
         let intervals = &intervals[..len];
-        self.bvh.closest_hits(
-            entry,
-            &bundle,
-            intervals,
-            &mut closest,
-            |q, lanes, t, ranges| {
-                let found = quads.get(q).intersect(lanes, self.corners(t), ranges);
-                for (k, hit) in found.iter().enumerate() {
-                    if let Some(hit) = hit {
-                        hits[QUAD * q + k] = Some((t, *hit));
-                    }
-                }
-                found.map(|hit| hit.map(|hit| hit.t))
-            },
-        );
+        self.bvh
+            .closest_hits(entry, &bundle, intervals, &mut closest, |k, t, interval| {
+                let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
+                let [p0, p1, p2] = self.corners(t);
+                let hit = intersect_triangle(ray, p0, p1, p2, interval)?;
+                hits[k] = Some((t, hit));
+                Some(hit.t)
+            });
         true
     }
 
@@ -506,8 +500,11 @@ impl Mesh {
     }
 }
 
-/// A bundle's rays in quads for the triangle tests, each prepared when a leaf first needs
-/// it: many of a bundle's rays reach no leaf (those that pass beside the model).
+/// A bundle's rays in quads for the shadow rays' triangle tests, each prepared when a leaf
+/// first needs it: many of a bundle's rays reach no leaf (those that pass beside the model).
+///
+/// (The closest-hit walk tests its rays one by one: there, quads were slower on the dragon,
+/// whose leaves most rays reach alone, for the weights of each lane's hit.)
 struct Quads<'a> {
     rays: &'a [Ray],
     prepared: [Option<ShearedQuad>; BUNDLE / QUAD],

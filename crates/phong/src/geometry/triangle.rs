@@ -200,7 +200,7 @@ fn intersect_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
     })
 }
 
-/// Four rays prepared for triangle tests together ([`ShearedQuad::intersect`]): each lane
+/// Four rays prepared for triangle tests together ([`ShearedQuad::meets`]): each lane
 /// does the arithmetic of [`intersect_triangle`] for its ray, operation for operation, so
 /// each ray gets the answer it gets alone, bit for bit.
 #[derive(Clone, Copy, Debug)]
@@ -213,15 +213,6 @@ pub struct ShearedQuad {
     /// The lanes' origins and shears, coordinate by coordinate.
     origin: [f64x4; 3],
     shear: [f64x4; 3],
-}
-
-/// What the four lanes of one triangle test found: the lanes hit (bit `k`: lane `k`), and
-/// for each lane its distance and unnormalised barycentric weights.
-struct QuadHits {
-    hit: u32,
-    t: f64x4,
-    weights: [f64x4; 3],
-    determinant: f64x4,
 }
 
 impl ShearedQuad {
@@ -258,50 +249,12 @@ impl ShearedQuad {
         }
     }
 
-    /// [`intersect_triangle`] for the lanes among `lanes` (bit `k`: lane `k`), lane `k`
-    /// within `intervals[k]`; `None` for the others.
-    #[inline(always)]
-    pub fn intersect(
-        &self,
-        lanes: u32,
-        corners: [Vec3; 3],
-        intervals: &[Interval; 4],
-    ) -> [Option<TriangleHit>; 4] {
-        let mut found = [None; 4];
-        match self.shared_axes && lanes.count_ones() > 1 {
-            true => {
-                let hits = self.test(corners, intervals);
-                let t = hits.t.to_array();
-                let [u, v, w] = hits.weights.map(f64x4::to_array);
-                let determinant = hits.determinant.to_array();
-                for (k, found) in found.iter_mut().enumerate() {
-                    if hits.hit & lanes & (1 << k) != 0 {
-                        let d = determinant[k];
-                        *found = Some(TriangleHit {
-                            t: t[k],
-                            barycentric: [u[k] / d, v[k] / d, w[k] / d],
-                        });
-                    }
-                }
-            }
-            false => {
-                let [p0, p1, p2] = corners;
-                for (k, found) in found.iter_mut().enumerate() {
-                    if lanes & (1 << k) != 0 {
-                        *found = intersect_triangle(&self.ray(k), p0, p1, p2, intervals[k]);
-                    }
-                }
-            }
-        }
-        found
-    }
-
-    /// The lanes among `lanes` whose ray meets the triangle within `intervals[k]`, as bits:
-    /// [`ShearedQuad::intersect`] without the hits' weights.
+    /// The lanes among `lanes` (bit `k`: lane `k`) whose ray meets the triangle within
+    /// `intervals[k]`, as bits: whether [`intersect_triangle`] finds a hit for each.
     #[inline(always)]
     pub fn meets(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.shared_axes && lanes.count_ones() > 1 {
-            true => self.test(corners, intervals).hit & lanes,
+            true => self.test(corners, intervals) & lanes,
             false => {
                 let [p0, p1, p2] = corners;
                 (0..4)
@@ -316,8 +269,9 @@ impl ShearedQuad {
 }
 
 impl ShearedQuad {
+    /// The lanes that meet the triangle, as bits (all four lanes tested).
     #[inline(always)]
-    fn test(&self, corners: [Vec3; 3], intervals: &[Interval; 4]) -> QuadHits {
+    fn test(&self, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.axes[0] {
             Axes::Yzx => self.test_in_frame::<1, 2, 0>(corners, intervals),
             Axes::Zyx => self.test_in_frame::<2, 1, 0>(corners, intervals),
@@ -334,7 +288,7 @@ impl ShearedQuad {
         &self,
         [p0, p1, p2]: [Vec3; 3],
         intervals: &[Interval; 4],
-    ) -> QuadHits {
+    ) -> u32 {
         let relative = |p: Vec3, axis: usize| f64x4::splat(p[axis]) - self.origin[axis];
         let in_frame = |p: Vec3| [relative(p, KX), relative(p, KY), relative(p, KZ)];
         let ([a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]) =
@@ -356,12 +310,7 @@ impl ShearedQuad {
         let max = f64x4::from(intervals.map(|interval| interval.max));
         let inside = min.simd_lt(t) & t.simd_lt(max) & determinant.simd_ne(zero);
         let straddles = (some_negative & some_positive).to_bitmask();
-        QuadHits {
-            hit: inside.to_bitmask() & !straddles & 0xF,
-            t,
-            weights: [u, v, w],
-            determinant,
-        }
+        inside.to_bitmask() & !straddles & 0xF
     }
 }
 
@@ -472,19 +421,21 @@ mod tests {
         );
     }
 
-    /// Each lane of a quad's test against what its ray finds alone, bit for bit, for the
-    /// lanes asked about (`None` or no bit for the others).
+    /// Each lane of a quad's test against what its ray finds alone, for the lanes asked
+    /// about (no bit for the others).
     fn assert_quad_matches_alone(rays: &[Ray], corners: [Vec3; 3], intervals: [Interval; 4]) {
         let quad = ShearedQuad::new(rays);
         let [p0, p1, p2] = corners;
         for lanes in 1..16u32 {
-            let found = quad.intersect(lanes, corners, &intervals);
             let met = quad.meets(lanes, corners, &intervals);
             for (k, ray) in rays.iter().enumerate() {
                 let alone = intersect_triangle(&ShearedRay::new(ray), p0, p1, p2, intervals[k]);
                 let asked = lanes & (1 << k) != 0;
-                assert_eq!(found[k], alone.filter(|_| asked), "lane {k} of {lanes:b}");
-                assert_eq!(met & (1 << k) != 0, asked && alone.is_some(), "lane {k}");
+                assert_eq!(
+                    met & (1 << k) != 0,
+                    asked && alone.is_some(),
+                    "lane {k} of {lanes:b}"
+                );
             }
         }
     }
