@@ -7,7 +7,8 @@
 //! met by any of those rays, so the tile need not test it, and in a scene of a few spheres
 //! most tiles are left with one object to test, or none. A mesh is bounded by spheres
 //! around 64 patches of its surface rather than by one sphere around its box, so that the
-//! shadow rays of the ground beside a model skip it.
+//! shadow rays of the ground beside a model skip it; the sphere around its box is tested
+//! first, as most tiles' volumes miss it and then the patches need no test.
 //!
 //! The tests are conservative, with a margin far above rounding: they may keep an object
 //! that no ray meets, but never drop one that a ray meets. So the image is the same, bit for
