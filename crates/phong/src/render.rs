@@ -105,7 +105,19 @@ impl<'a> Waiting<'a> {
     }
 }
 
-impl<'a> RowsInOrder<'a, '_> {
+impl<'a, 'h> RowsInOrder<'a, 'h> {
+    /// Nothing handed on yet, of `bands` bands.
+    fn new(hook: &'h RowsHook<'h>, bands: usize) -> Self {
+        Self {
+            hook,
+            waiting: Mutex::new(Waiting {
+                next: 0,
+                finished: vec![None; bands],
+            }),
+            handing_on: Mutex::new(()),
+        }
+    }
+
     fn band_finished(&self, band: usize, rows: &'a [u8]) {
         self.waiting_state().finished[band] = Some(rows);
         // A band left after the handing-on thread looked for it, but before it let go, would
@@ -180,14 +192,9 @@ pub fn render(
         Some(stats)
     };
     let (linear_bands, encoded_bands) = framebuffer.bands_mut(side);
-    let rows_in_order = control.rows_in_order.map(|hook| RowsInOrder {
-        hook,
-        waiting: Mutex::new(Waiting {
-            next: 0,
-            finished: vec![None; encoded_bands.len()],
-        }),
-        handing_on: Mutex::new(()),
-    });
+    let rows_in_order = control
+        .rows_in_order
+        .map(|hook| RowsInOrder::new(hook, encoded_bands.len()));
     let band_stats = for_each_band(
         linear_bands,
         encoded_bands,
@@ -814,14 +821,7 @@ mod tests {
     fn bands_finished_out_of_order_are_handed_on_in_order() {
         let handed_on = Mutex::new(Vec::new());
         let hook = |rows: &[u8]| handed_on.lock().unwrap().push(rows[0]);
-        let rows_in_order = RowsInOrder {
-            hook: &hook,
-            waiting: Mutex::new(Waiting {
-                next: 0,
-                finished: vec![None; 4],
-            }),
-            handing_on: Mutex::new(()),
-        };
+        let rows_in_order = RowsInOrder::new(&hook, 4);
         let bands: [&[u8]; 4] = [&[0], &[1], &[2], &[3]];
         rows_in_order.band_finished(2, bands[2]);
         assert!(
