@@ -9,6 +9,10 @@
 //! together as the renderer's do (`Mesh::intersect_bundle`, `Mesh::occludes_bundle`; other
 //! shapes ray by ray). All are traced on a rayon pool, each timed on its own; the best of `K`
 //! repeats is printed, with the BVH's size.
+//!
+//! `--export DIR` also writes the scene's triangles and planes and both kinds of rays to
+//! `DIR`, for the Embree caster in `bench/embree/` to trace the very same rays (see its
+//! README for the format).
 
 use std::time::Instant;
 
@@ -27,7 +31,12 @@ fn main() {
         .expect("usage: raybench SCENE.toml [--threads N] [--repeat K]");
     let mut threads = 2;
     let mut repeat = 5;
+    let mut export = None;
     while let Some(flag) = args.next() {
+        if flag == "--export" {
+            export = Some(std::path::PathBuf::from(args.next().expect("a folder")));
+            continue;
+        }
         let value: usize = args.next().and_then(|v| v.parse().ok()).expect("a number");
         match flag.as_str() {
             "--threads" => threads = value,
@@ -39,10 +48,10 @@ fn main() {
         .num_threads(threads)
         .build()
         .expect("a thread pool");
-    pool.install(|| run(&path, repeat));
+    pool.install(|| run(&path, repeat, export.as_deref()));
 }
 
-fn run(path: &str, repeat: usize) {
+fn run(path: &str, repeat: usize, export: Option<&std::path::Path>) {
     let started = Instant::now();
     let scene = load_scene(path.as_ref()).expect("a valid scene");
     let load_seconds = started.elapsed().as_secs_f64();
@@ -137,6 +146,9 @@ fn run(path: &str, repeat: usize) {
             );
         }
     }
+    if let Some(folder) = export {
+        write_rays(folder, scene, &primary, &bundles).expect("the export folder is writable");
+    }
     let mut best_shadow_bundles = f64::INFINITY;
     for _ in 0..repeat {
         let t0 = Instant::now();
@@ -202,6 +214,68 @@ fn run(path: &str, repeat: usize) {
 
 /// The rays of one tile.
 const TILE: usize = 64;
+
+/// Writes what `bench/embree/caster` traces, all little-endian `f32` records:
+/// `triangles.f32` (9 per triangle: its corners, world space), `planes.f32` (6 per plane:
+/// a point and the normal), `primary.f32` (6 per ray: origin, direction; 64 per tile, tile
+/// by tile, rows within a tile) and `shadow.f32` (7 per ray: origin, direction, `t_max`),
+/// with `shadow_bundles.u32`, the number of rays of each bundle (a tile's towards one light).
+fn write_rays(
+    folder: &std::path::Path,
+    scene: &Scene,
+    primary: &[Ray],
+    bundles: &[Vec<(Ray, f64)>],
+) -> std::io::Result<()> {
+    use std::io::Write;
+    std::fs::create_dir_all(folder)?;
+    let write = |name: &str, values: &mut dyn Iterator<Item = f32>| -> std::io::Result<()> {
+        let mut out = std::io::BufWriter::new(std::fs::File::create(folder.join(name))?);
+        for value in values {
+            out.write_all(&value.to_le_bytes())?;
+        }
+        out.flush()
+    };
+    let xyz = |v: phong::math::Vec3| [v.x as f32, v.y as f32, v.z as f32];
+    let mut triangles = Vec::new();
+    let mut planes = Vec::new();
+    for object in &scene.objects {
+        match &object.shape {
+            Shape::Mesh(mesh) => {
+                for t in 0..mesh.triangle_count() {
+                    triangles.extend(mesh.corners(t).into_iter().flat_map(xyz));
+                }
+            }
+            Shape::Plane(plane) => {
+                planes.extend(xyz(plane.point).into_iter().chain(xyz(plane.normal)));
+            }
+            Shape::Sphere(_) => panic!("the Embree caster takes meshes and planes only"),
+        }
+    }
+    write("triangles.f32", &mut triangles.into_iter())?;
+    write("planes.f32", &mut planes.into_iter())?;
+    write(
+        "primary.f32",
+        &mut primary
+            .iter()
+            .flat_map(|ray| xyz(ray.origin).into_iter().chain(xyz(ray.direction))),
+    )?;
+    write(
+        "shadow.f32",
+        &mut bundles.iter().flatten().flat_map(|(ray, t_max)| {
+            let end = [*t_max as f32];
+            xyz(ray.origin)
+                .into_iter()
+                .chain(xyz(ray.direction))
+                .chain(end)
+        }),
+    )?;
+    let mut sizes =
+        std::io::BufWriter::new(std::fs::File::create(folder.join("shadow_bundles.u32"))?);
+    for bundle in bundles {
+        sizes.write_all(&(bundle.len() as u32).to_le_bytes())?;
+    }
+    sizes.flush()
+}
 
 /// How many of `rays` (one tile's) meet something, meshes walked by the whole bundle.
 fn closest_in_bundles(scene: &Scene, rays: &[Ray]) -> usize {
