@@ -8,7 +8,9 @@
 # one from each hit towards each light, with phong's offset), then N rounds alternate one run
 # of raybench and one of the Embree caster (caster.cpp, built here with g++), each tracing
 # every kind of ray three times and keeping its best time, on 2 threads. The medians of the
-# rounds are printed with the ratios, and the raw numbers go to target/bench/rays.tsv.
+# rounds are printed, with the median of each round's ratio (phong and Embree measured a few
+# seconds apart, so that the machine's changes of speed fall on both), and the raw numbers
+# go to target/bench/rays.tsv.
 #
 # Embree traces the scene as phong does (a plane becomes a square of two triangles, 2000 units
 # a side) and, in a second run of the caster per round, the mesh alone: the ground's rays then
@@ -92,16 +94,15 @@ done
 
 echo
 echo "medians of $rounds rounds, M rays/s (2 threads; Embree packets: 4 × 4 primary, 16 shadow)"
-printf '%-7s %-8s %14s %13s %15s %14s %12s %17s\n' scene kind "phong bundles" "phong single" \
-    "Embree packets" "Embree single" "bundles/pkts" "Embree mesh only"
+echo "ratio: the median over the rounds of phong's bundles / Embree's packets in the same round"
+printf '%-7s %-8s %14s %13s %15s %14s %8s %17s\n' scene kind "phong bundles" "phong single" \
+    "Embree packets" "Embree single" ratio "Embree mesh only"
 for scene in "${scenes[@]}"; do
     for kind in primary shadow; do
         column() { awk -F'\t' -v s="$scene" -v k="$kind" -v c="$1" '$1 == s && $3 == k { print $c }' "$tsv" | median; }
-        bundles=$(column 4)
-        packets=$(column 6)
-        printf '%-7s %-8s %14.1f %13.1f %15.1f %14.1f %11.2fx %10.1f / %.1f\n' "$scene" "$kind" \
-            "$bundles" "$(column 5)" "$packets" "$(column 7)" \
-            "$(awk -v a="$bundles" -v b="$packets" 'BEGIN { print a / b }')" "$(column 8)" "$(column 9)"
+        ratio=$(awk -F'\t' -v s="$scene" -v k="$kind" '$1 == s && $3 == k { print $4 / $6 }' "$tsv" | median)
+        printf '%-7s %-8s %14.1f %13.1f %15.1f %14.1f %7.2fx %10.1f / %.1f\n' "$scene" "$kind" \
+            "$(column 4)" "$(column 5)" "$(column 6)" "$(column 7)" "$ratio" "$(column 8)" "$(column 9)"
     done
 done
 echo "(last column: Embree without the ground, packets / single rays; raw numbers in $tsv)"
