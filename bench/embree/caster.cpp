@@ -132,6 +132,11 @@ int main(int argc, char** argv) {
 
     const size_t primary_rays = primary.size() / 6;
     const size_t tiles = primary_rays / 64;
+    if (primary_rays != 64 * tiles) {
+        // Packets are a tile's quarters: a partial tile at the image's edge has none.
+        std::fprintf(stderr, "error: the image must be whole 8 x 8 tiles (width and height multiples of 8)\n");
+        return 1;
+    }
     std::vector<unsigned char> hit(primary_rays);
     auto primary_single = [&] {
         in_parallel(tiles, threads, [&](size_t tile) {
