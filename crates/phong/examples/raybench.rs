@@ -1,6 +1,6 @@
 //! Rays per second, primary and shadow separately, on a scene file.
 //!
-//! `cargo run --release -p phong --example raybench -- SCENE.toml [--threads N] [--repeat K]`
+//! `cargo run --release -p phong --example raybench -- SCENE.toml [--threads N] [--repeat K] [--export DIR]`
 //!
 //! Primary rays: one per pixel through its centre, closest hit only (no shading). Shadow
 //! rays: from every primary hit towards every light (with the renderer's offset), occlusion
@@ -28,7 +28,7 @@ fn main() {
     let mut args = std::env::args().skip(1);
     let path = args
         .next()
-        .expect("usage: raybench SCENE.toml [--threads N] [--repeat K]");
+        .expect("usage: raybench SCENE.toml [--threads N] [--repeat K] [--export DIR]");
     let mut threads = 2;
     let mut repeat = 5;
     let mut export = None;
