@@ -66,6 +66,22 @@ void in_parallel(size_t count, int threads, const std::function<void(size_t)>& w
     for (auto& thread : pool) thread.join();
 }
 
+// Lane `k` of `packet`: the ray with origin `r[0..3]` and direction `r[3..6]`, from 0 to `tfar`.
+void set_lane(RTCRay16& packet, int k, const float* r, float tfar) {
+    packet.org_x[k] = r[0];
+    packet.org_y[k] = r[1];
+    packet.org_z[k] = r[2];
+    packet.dir_x[k] = r[3];
+    packet.dir_y[k] = r[4];
+    packet.dir_z[k] = r[5];
+    packet.tnear[k] = 0.0f;
+    packet.tfar[k] = tfar;
+    packet.time[k] = 0.0f;
+    packet.mask[k] = 0xFFFFFFFFu;
+    packet.id[k] = k;
+    packet.flags[k] = 0;
+}
+
 double best_of(int repeat, const std::function<void()>& run) {
     double best = std::numeric_limits<double>::infinity();
     for (int r = 0; r < repeat; ++r) {
@@ -170,18 +186,7 @@ int main(int argc, char** argv) {
                     const float* r = &primary[6 * i];
                     which[k] = i;
                     valid[k] = -1;
-                    packet.ray.org_x[k] = r[0];
-                    packet.ray.org_y[k] = r[1];
-                    packet.ray.org_z[k] = r[2];
-                    packet.ray.dir_x[k] = r[3];
-                    packet.ray.dir_y[k] = r[4];
-                    packet.ray.dir_z[k] = r[5];
-                    packet.ray.tnear[k] = 0.0f;
-                    packet.ray.tfar[k] = std::numeric_limits<float>::infinity();
-                    packet.ray.time[k] = 0.0f;
-                    packet.ray.mask[k] = 0xFFFFFFFFu;
-                    packet.ray.id[k] = k;
-                    packet.ray.flags[k] = 0;
+                    set_lane(packet.ray, k, r, std::numeric_limits<float>::infinity());
                     packet.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
                 }
                 rtcIntersect16(valid, scene, &context, &packet);
@@ -227,18 +232,7 @@ int main(int argc, char** argv) {
                     const size_t i = first + k;
                     valid[k] = i < bundle_start[b + 1] ? -1 : 0;
                     const float* r = &shadow[7 * std::min(i, bundle_start[b + 1] - 1)];
-                    packet.org_x[k] = r[0];
-                    packet.org_y[k] = r[1];
-                    packet.org_z[k] = r[2];
-                    packet.dir_x[k] = r[3];
-                    packet.dir_y[k] = r[4];
-                    packet.dir_z[k] = r[5];
-                    packet.tnear[k] = 0.0f;
-                    packet.tfar[k] = r[6];
-                    packet.time[k] = 0.0f;
-                    packet.mask[k] = 0xFFFFFFFFu;
-                    packet.id[k] = k;
-                    packet.flags[k] = 0;
+                    set_lane(packet, k, r, r[6]);
                 }
                 rtcOccluded16(valid, scene, &context, &packet);
                 for (int k = 0; k < 16; ++k) mine += valid[k] && packet.tfar[k] < 0.0f;
