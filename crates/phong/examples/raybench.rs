@@ -228,13 +228,15 @@ fn write_rays(
 ) -> std::io::Result<()> {
     use std::io::Write;
     std::fs::create_dir_all(folder)?;
-    let write = |name: &str, values: &mut dyn Iterator<Item = f32>| -> std::io::Result<()> {
+    // Each record field as its four little-endian bytes.
+    let write = |name: &str, values: &mut dyn Iterator<Item = [u8; 4]>| -> std::io::Result<()> {
         let mut out = std::io::BufWriter::new(std::fs::File::create(folder.join(name))?);
         for value in values {
-            out.write_all(&value.to_le_bytes())?;
+            out.write_all(&value)?;
         }
         out.flush()
     };
+    let bytes = |value: f32| value.to_le_bytes();
     let xyz = |v: phong::math::Vec3| [v.x as f32, v.y as f32, v.z as f32];
     let mut triangles = Vec::new();
     let mut planes = Vec::new();
@@ -251,30 +253,35 @@ fn write_rays(
             Shape::Sphere(_) => panic!("the Embree caster takes meshes and planes only"),
         }
     }
-    write("triangles.f32", &mut triangles.into_iter())?;
-    write("planes.f32", &mut planes.into_iter())?;
+    write("triangles.f32", &mut triangles.into_iter().map(bytes))?;
+    write("planes.f32", &mut planes.into_iter().map(bytes))?;
     write(
         "primary.f32",
         &mut primary
             .iter()
-            .flat_map(|ray| xyz(ray.origin).into_iter().chain(xyz(ray.direction))),
+            .flat_map(|ray| xyz(ray.origin).into_iter().chain(xyz(ray.direction)))
+            .map(bytes),
     )?;
     write(
         "shadow.f32",
-        &mut bundles.iter().flatten().flat_map(|(ray, t_max)| {
-            let end = [*t_max as f32];
-            xyz(ray.origin)
-                .into_iter()
-                .chain(xyz(ray.direction))
-                .chain(end)
-        }),
+        &mut bundles
+            .iter()
+            .flatten()
+            .flat_map(|(ray, t_max)| {
+                let end = [*t_max as f32];
+                xyz(ray.origin)
+                    .into_iter()
+                    .chain(xyz(ray.direction))
+                    .chain(end)
+            })
+            .map(bytes),
     )?;
-    let mut sizes =
-        std::io::BufWriter::new(std::fs::File::create(folder.join("shadow_bundles.u32"))?);
-    for bundle in bundles {
-        sizes.write_all(&(bundle.len() as u32).to_le_bytes())?;
-    }
-    sizes.flush()
+    write(
+        "shadow_bundles.u32",
+        &mut bundles
+            .iter()
+            .map(|bundle| (bundle.len() as u32).to_le_bytes()),
+    )
 }
 
 /// How many of `rays` (one tile's) meet something, meshes walked by the whole bundle.
