@@ -432,7 +432,7 @@ pub const QUAD: usize = 4;
 /// The quads of a bundle that hold rays of `mask`, each with its rays as bits (bit `k`: ray
 /// `4q + k`), in order.
 #[inline(always)]
-fn quads(mask: u64) -> impl Iterator<Item = (usize, u32)> {
+pub fn quads_of(mask: u64) -> impl Iterator<Item = (usize, u32)> {
     let mut rest = mask;
     std::iter::from_fn(move || {
         if rest == 0 {
@@ -799,12 +799,11 @@ impl Bvh {
     /// first hit; until then it meets the boxes it meets alone, so it finds a hit if and only
     /// if it finds one alone.
     ///
-    /// `intersect(q, lanes, i, intervals)` tests primitive `i` for the rays `4q + k` of the
-    /// quad `q` whose bit `k` is set in `lanes`, within `intervals[k]`, and gives the bits
-    /// of those it meets; `intervals[k]` is ray `k`'s interval.
+    /// `intersect(i, rays, intervals)` tests primitive `i` for the rays whose bit is set in
+    /// `rays` (bit `k`: ray `k`, within `intervals[k]`) and gives the bits of those it meets.
     pub fn any_hits<F>(&self, rays: &BundleRays, intervals: &[Interval], mut intersect: F) -> u64
     where
-        F: FnMut(usize, u32, usize, &[Interval; QUAD]) -> u32,
+        F: FnMut(usize, u64, &[Interval; BUNDLE]) -> u64,
     {
         let len = rays.len.min(intervals.len());
         if self.nodes.is_empty() || len == 0 {
@@ -832,12 +831,9 @@ impl Bvh {
                 }
                 let first = node.child[slot] as usize;
                 for primitive in first..first + node.count[slot] as usize {
-                    for (q, lanes) in quads(rays_met & !blocked) {
-                        let range: &[Interval; QUAD] = ranges[QUAD * q..QUAD * q + QUAD]
-                            .try_into()
-                            .expect("a quad of intervals");
-                        let hits = intersect(q, lanes, primitive, range) & lanes;
-                        blocked |= u64::from(hits) << (QUAD * q);
+                    let looking = rays_met & !blocked;
+                    if looking != 0 {
+                        blocked |= intersect(primitive, looking, &ranges) & looking;
                     }
                 }
             }

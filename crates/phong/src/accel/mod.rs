@@ -9,4 +9,4 @@
 mod bvh;
 
 pub(crate) use bvh::Bounds32;
-pub use bvh::{BUNDLE, BundleRays, Bvh, Entry, QUAD, closest_hit_brute_force};
+pub use bvh::{BUNDLE, BundleRays, Bvh, Entry, QUAD, closest_hit_brute_force, quads_of};

@@ -2,7 +2,7 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD};
+use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD, quads_of};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
@@ -395,12 +395,16 @@ impl Mesh {
         let len = rays.len().min(BUNDLE).min(intervals.len());
         let bundle = BundleRays::new(&rays[..len])?;
         let mut quads = Quads::of(&rays[..len]);
-        Some(
-            self.bvh
-                .any_hits(&bundle, intervals, |q, lanes, t, ranges| {
-                    quads.get(q).meets(lanes, self.corners(t), ranges)
-                }),
-        )
+        Some(self.bvh.any_hits(&bundle, intervals, |t, rays, ranges| {
+            // One triangle's corners, fetched once for all the quads that reach it.
+            let corners = self.corners(t);
+            quads_of(rays).fold(0, |hits, (q, lanes)| {
+                let range = ranges[QUAD * q..QUAD * q + QUAD]
+                    .try_into()
+                    .expect("a quad of intervals");
+                hits | u64::from(quads.get(q).meets(lanes, corners, range)) << (QUAD * q)
+            })
+        }))
     }
 
     /// The closest hit found by testing every triangle: the twin of [`Mesh::intersect`] for
