@@ -254,7 +254,7 @@ impl ShearedQuad {
     #[inline(always)]
     pub fn meets(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.shared_axes && lanes.count_ones() > 1 {
-            true => self.test(corners, intervals) & lanes,
+            true => self.test(lanes, corners, intervals) & lanes,
             false => {
                 let [p0, p1, p2] = corners;
                 (0..4)
@@ -271,14 +271,14 @@ impl ShearedQuad {
 impl ShearedQuad {
     /// The lanes that meet the triangle, as bits (all four lanes tested).
     #[inline(always)]
-    fn test(&self, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
+    fn test(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.axes[0] {
-            Axes::Yzx => self.test_in_frame::<1, 2, 0>(corners, intervals),
-            Axes::Zyx => self.test_in_frame::<2, 1, 0>(corners, intervals),
-            Axes::Zxy => self.test_in_frame::<2, 0, 1>(corners, intervals),
-            Axes::Xzy => self.test_in_frame::<0, 2, 1>(corners, intervals),
-            Axes::Xyz => self.test_in_frame::<0, 1, 2>(corners, intervals),
-            Axes::Yxz => self.test_in_frame::<1, 0, 2>(corners, intervals),
+            Axes::Yzx => self.test_in_frame::<1, 2, 0>(lanes, corners, intervals),
+            Axes::Zyx => self.test_in_frame::<2, 1, 0>(lanes, corners, intervals),
+            Axes::Zxy => self.test_in_frame::<2, 0, 1>(lanes, corners, intervals),
+            Axes::Xzy => self.test_in_frame::<0, 2, 1>(lanes, corners, intervals),
+            Axes::Xyz => self.test_in_frame::<0, 1, 2>(lanes, corners, intervals),
+            Axes::Yxz => self.test_in_frame::<1, 0, 2>(lanes, corners, intervals),
         }
     }
 
@@ -286,6 +286,7 @@ impl ShearedQuad {
     #[inline(always)]
     fn test_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
         &self,
+        lanes: u32,
         [p0, p1, p2]: [Vec3; 3],
         intervals: &[Interval; 4],
     ) -> u32 {
@@ -303,13 +304,18 @@ impl ShearedQuad {
         let zero = f64x4::ZERO;
         let some_negative = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
         let some_positive = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
+        let straddles = (some_negative & some_positive).to_bitmask();
+        // Most tests miss in every lane (an edge between the ray and the triangle): then the
+        // distance, and its division, are not needed.
+        if straddles & lanes == lanes {
+            return 0;
+        }
         let determinant = u + v + w;
         let (az, bz, cz) = (shear_z * a_z, shear_z * b_z, shear_z * c_z);
         let t = (u * az + v * bz + w * cz) / determinant;
         let min = f64x4::from(intervals.map(|interval| interval.min));
         let max = f64x4::from(intervals.map(|interval| interval.max));
         let inside = min.simd_lt(t) & t.simd_lt(max) & determinant.simd_ne(zero);
-        let straddles = (some_negative & some_positive).to_bitmask();
         inside.to_bitmask() & !straddles & 0xF
     }
 }
