@@ -5,6 +5,22 @@
 //! the pixel is encoded. Nothing here knows about materials, lights or scenes.
 
 pub use glam::DVec3 as Vec3;
+use wide::f64x4;
+
+/// Four vectors coordinate by coordinate, for the code that works on four lanes at once:
+/// lane `k` of each value is vector `k`'s.
+pub type Vectors4 = (f64x4, f64x4, f64x4);
+
+/// The vectors `vector(0)`, …, `vector(3)` as [`Vectors4`].
+#[inline(always)]
+pub fn four_vectors(vector: impl Fn(usize) -> Vec3) -> Vectors4 {
+    let v: [Vec3; 4] = std::array::from_fn(vector);
+    (
+        f64x4::from(v.map(|v| v.x)),
+        f64x4::from(v.map(|v| v.y)),
+        f64x4::from(v.map(|v| v.z)),
+    )
+}
 
 /// A half-line `origin + t·direction`. `direction` is unit length wherever the renderer makes one.
 #[derive(Clone, Copy, Debug, PartialEq)]

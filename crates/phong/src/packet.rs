@@ -30,9 +30,9 @@ use crate::cull::{BoundingSphere, Frustum};
 use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere};
 use crate::light::Light;
 use crate::material::{Illumination, Material};
-use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::math::{Aabb, Interval, Ray, Vec3, four_vectors};
 use crate::render::{self, PrimaryHit, RenderStats, Tile};
-use crate::scene::{Candidates, Intersection, Scene};
+use crate::scene::{Candidates, Intersection, NamedMaterial, Scene};
 use crate::shading::{SpecularModel, Terms, Viewer, blinn_phong_specular};
 use arrayvec::ArrayVec;
 use wide::f64x4;
@@ -602,7 +602,29 @@ pub fn shade(
         ..
     } = workspace;
     surfaces.clear();
-    for (index, (ray, hit)) in hits.iter().enumerate() {
+    let mut next = 0;
+    while next < hits.len() {
+        if surfaces.len % WIDTH == 0
+            && let Some((mesh, four, after)) = mesh_lanes(scene, hits, next)
+        {
+            surfaces.push_mesh_chunk(scene, mesh, four);
+            next = after;
+            if surfaces.len == PACKET {
+                surfaces.shade(
+                    scene,
+                    hits,
+                    blockers,
+                    (light, diffuse, specular),
+                    stats,
+                    values,
+                );
+                surfaces.clear();
+            }
+            continue;
+        }
+        let index = next;
+        next += 1;
+        let (ray, hit) = &hits[index];
         let Some(hit) = hit else {
             continue;
         };
@@ -646,6 +668,40 @@ pub fn shade(
             values,
         );
     }
+}
+
+/// The next four hits from `hits[next..]` (misses skipped) when they are all on one mesh
+/// whose surface points [`Surfaces::push_mesh_chunk`] can make four at a time, with the
+/// position after the fourth.
+#[allow(clippy::type_complexity)]
+fn mesh_lanes<'a>(
+    scene: &'a Scene,
+    hits: &'a [PrimaryHit],
+    next: usize,
+) -> Option<(&'a Mesh, [(usize, &'a Ray, &'a Intersection); WIDTH], usize)> {
+    let mut found = ArrayVec::<(usize, &Ray, &Intersection), WIDTH>::new();
+    let mut position = next;
+    while !found.is_full() {
+        let (ray, hit) = hits.get(position)?;
+        if let Some(hit) = hit {
+            found.push((position, ray, hit));
+        }
+        position += 1;
+    }
+    let object = found[0].2.object;
+    let Shape::Mesh(mesh) = &scene.objects[object].shape else {
+        return None;
+    };
+    let plain = mesh.shading() != MeshShading::Gouraud
+        && !mesh.has_vertex_colors()
+        && found.iter().all(|&(_, _, hit)| {
+            hit.object == object
+                && scene.materials[mesh.material_of(hit.primitive as usize)]
+                    .diffuse_texture
+                    .is_none()
+        });
+    let four = found.into_inner().ok()?;
+    plain.then_some((mesh, four, position))
 }
 
 /// The hits of a packet with what the equation needs of them, after the two-sided flip:
@@ -822,6 +878,57 @@ impl Surfaces {
         self.push_lane(index, vectors, None, material, material.ka);
     }
 
+    /// Adds four hits on `mesh` as the next chunk of lanes (the lanes filled so far must be
+    /// whole chunks): what [`render::surface_point`] and [`Surfaces::push_surface`] make of
+    /// each, made four at a time. Only for hits that [`mesh_lanes`] lets through: not
+    /// Gouraud-shaded, without vertex colours or textures.
+    fn push_mesh_chunk(
+        &mut self,
+        scene: &Scene,
+        mesh: &Mesh,
+        four: [(usize, &Ray, &Intersection); WIDTH],
+    ) {
+        let c = self.len / WIDTH;
+        let o = four_vectors(|k| four[k].1.origin);
+        let d = four_vectors(|k| four[k].1.direction);
+        let t = f64x4::from(four.map(|(_, _, hit)| hit.t));
+        // `Ray::at`: `o + t·d`; and `V = −d`, a flip of the sign bit as `Neg` is.
+        let point = (o.0 + t * d.0, o.1 + t * d.1, o.2 + t * d.2);
+        let sign_bit = f64x4::splat(-0.0);
+        let to_eye = (d.0 ^ sign_bit, d.1 ^ sign_bit, d.2 ^ sign_bit);
+        let (outward, shading) = mesh.normals_of_four(
+            four.map(|(_, _, hit)| hit.primitive as usize),
+            four.map(|(_, _, hit)| hit.barycentric),
+        );
+        // The two-sided flip of `render::surface_point`.
+        let sign = dot(outward, to_eye)
+            .simd_lt(f64x4::ZERO)
+            .select(-f64x4::ONE, f64x4::ONE);
+        self.point.set_chunk(c, point);
+        self.to_eye.set_chunk(c, to_eye);
+        self.geometric_normal
+            .set_chunk(c, (sign * outward.0, sign * outward.1, sign * outward.2));
+        self.normal
+            .set_chunk(c, (sign * shading.0, sign * shading.1, sign * shading.2));
+        self.takes_light.0[c] = f64x4::ZERO;
+        self.has_specular.0[c] = f64x4::ZERO;
+        for (k, &(index, _, _)) in four.iter().enumerate() {
+            self.index[c * WIDTH + k] = index;
+        }
+        let materials = four.map(|(_, _, hit)| mesh.material_of(hit.primitive as usize));
+        let mut rest = 0xFu32;
+        while rest != 0 {
+            let material = materials[rest.trailing_zeros() as usize];
+            let same =
+                (0..WIDTH).fold(0, |bits, k| bits | u32::from(materials[k] == material) << k);
+            rest &= !same;
+            self.take_material(c, same, &scene.materials[material], None);
+        }
+        self.len += WIDTH;
+        self.active |= 0xF << (c * WIDTH);
+        self.normals_agree = false;
+    }
+
     /// Takes the packet's rays as the lanes, each where it is (lane `i` is hit `i`), when
     /// every object they met is a sphere or a plane: what [`Surfaces::push`] makes of them
     /// one by one, made a chunk at a time. A ray that met nothing leaves its lane inactive.
@@ -940,7 +1047,20 @@ impl Surfaces {
             .simd_lt(f64x4::ZERO)
             .select(-f64x4::ONE, f64x4::ONE);
         let normal = (sign * outward.0, sign * outward.1, sign * outward.2);
-        let named = &scene.materials[the_object.material];
+        blend(&mut self.normal, c, same, normal);
+        self.take_material(c, same, &scene.materials[the_object.material], own_plane);
+    }
+
+    /// The lanes `same` (bits) of chunk `c` take the material `named` and lie on the plane
+    /// `own_plane` if any, as [`Surfaces::push_lane`] sets them.
+    fn take_material(
+        &mut self,
+        c: usize,
+        same: u32,
+        named: &NamedMaterial,
+        own_plane: Option<u32>,
+    ) {
+        let splat3 = |v: Vec3| (f64x4::splat(v.x), f64x4::splat(v.y), f64x4::splat(v.z));
         let material = &named.material;
         let ka = if named.ka_follows_kd {
             material.kd
@@ -951,21 +1071,7 @@ impl Surfaces {
         let has_specular =
             material.illumination == Illumination::Full && material.ks != Color::ZERO;
         let mask = mask_of(same);
-        let full = same == 0xF;
-        let blend = |vectors: &mut Vectors, (x, y, z): (f64x4, f64x4, f64x4)| {
-            let value = if full {
-                (x, y, z)
-            } else {
-                let old = vectors.chunk(c);
-                (
-                    mask.select(x, old.0),
-                    mask.select(y, old.1),
-                    mask.select(z, old.2),
-                )
-            };
-            vectors.set_chunk(c, value);
-        };
-        blend(&mut self.normal, normal);
+        let blend = |vectors: &mut Vectors, value| blend(vectors, c, same, value);
         blend(&mut self.ka, splat3(ka));
         blend(&mut self.kd, splat3(material.kd));
         blend(&mut self.ks, splat3(material.ks));
@@ -1489,6 +1595,23 @@ fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
 /// The SIMD mask of the lanes whose bits are set in `bits`.
 fn mask_of(bits: u32) -> f64x4 {
     one_by_one(bits, |_| true)
+}
+
+/// Chunk `c` of `vectors` takes `value` in the lanes `same` (bits) and keeps its own in the
+/// others.
+fn blend(vectors: &mut Vectors, c: usize, same: u32, (x, y, z): (f64x4, f64x4, f64x4)) {
+    let value = if same == 0xF {
+        (x, y, z)
+    } else {
+        let mask = mask_of(same);
+        let old = vectors.chunk(c);
+        (
+            mask.select(x, old.0),
+            mask.select(y, old.1),
+            mask.select(z, old.2),
+        )
+    };
+    vectors.set_chunk(c, value);
 }
 
 /// The vector of lane `k` of three coordinates.

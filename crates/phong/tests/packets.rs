@@ -282,13 +282,41 @@ fn packets_agree_on_a_mesh_that_casts_shadows() {
         scene_text::point_light([-3.0, 5.0, 2.0]),
         scene_text::point_light([2.0, 4.0, -1.0]),
         "[materials.m]\nkd = [0.8, 0.6, 0.4]\nks = 0.5\nns = 20.0\n".to_owned(),
+        "[materials.n]\nkd = [0.2, 0.7, 0.3]\nks = 0.9\nns = 5.0\n".to_owned(),
         scene_text::plane([0.0, -1.0, 0.0], [0.0, 1.0, 0.0], "m"),
     ]
     .concat();
     let floor = parse_scene(&text, "mesh-shadows.toml").expect("a valid scene");
-    for shading in [MeshShading::Flat, MeshShading::Phong] {
-        let (mesh, _) = Mesh::build(&icosphere(2), &Transform::default(), shading, |_| 0, false)
-            .expect("an icosphere is a valid mesh");
+    // The last case gives the triangles two materials in turn, so that the four hits of a
+    // packet's chunk of lanes may have different materials.
+    let cases = [
+        (MeshShading::Flat, false),
+        (MeshShading::Phong, false),
+        (MeshShading::Phong, true),
+    ];
+    for (shading, two_materials) in cases {
+        let mut data = icosphere(2);
+        if two_materials {
+            let triangles = data.triangle_count();
+            data.material_indices = (0..triangles).map(|t| (t % 2) as u32).collect();
+            data.materials = vec![
+                phong::mesh::MeshMaterial {
+                    name: "from the file".to_owned(),
+                    material: Material::mesh_default(),
+                    diffuse_texture: None,
+                    ka_from_file: true,
+                };
+                2
+            ];
+        }
+        let (mesh, _) = Mesh::build(
+            &data,
+            &Transform::default(),
+            shading,
+            |m| m.unwrap_or(0),
+            false,
+        )
+        .expect("an icosphere is a valid mesh");
         let mut objects = floor.objects.clone();
         objects.push(Object {
             shape: Shape::Mesh(Box::new(mesh)),
@@ -302,6 +330,10 @@ fn packets_agree_on_a_mesh_that_casts_shadows() {
             floor.materials.clone(),
             objects,
         );
-        assert_eq!(mismatch(&scene), None, "{shading:?}");
+        assert_eq!(
+            mismatch(&scene),
+            None,
+            "{shading:?}, two materials: {two_materials}"
+        );
     }
 }

@@ -8,8 +8,9 @@ use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
     ShearedQuad, ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
 };
-use crate::math::{Aabb, Interval, Ray, Vec3};
+use crate::math::{Aabb, Interval, Ray, Vec3, Vectors4, four_vectors};
 use crate::mesh::{MeshData, NO_INDEX};
+use wide::f64x4;
 
 /// How a mesh's surface normal and lighting vary across a triangle (SPEC §3, `shading`).
 #[derive(Clone, Copy, Debug, Default, PartialEq, Eq)]
@@ -467,14 +468,72 @@ impl Mesh {
         MeshSurface {
             face_normal,
             shading_normal,
-            material: self
-                .triangle_materials
-                .get(t)
-                .copied()
-                .unwrap_or(self.material) as usize,
+            material: self.material_of(t),
             texcoord: self.interpolate_texcoord(t, b),
             color: self.interpolate_color(t, b),
         }
+    }
+
+    /// The scene material of triangle `t`.
+    pub fn material_of(&self, t: usize) -> usize {
+        self.triangle_materials
+            .get(t)
+            .copied()
+            .unwrap_or(self.material) as usize
+    }
+
+    /// Whether the mesh has vertex colours, which replace `kd` where they are given.
+    pub fn has_vertex_colors(&self) -> bool {
+        !self.color_indices.is_empty()
+    }
+
+    /// [`Mesh::surface`]'s face and shading normals for four hits at once: lane `k` is
+    /// triangle `triangles[k]` at weights `barycentric[k]`. Each lane does the operations of
+    /// [`Mesh::surface`] in the same order (glam's cross product and normalisations written
+    /// out), so it gets the same normals, bit for bit; the square roots and divisions of four
+    /// hits then overlap instead of following one another.
+    pub fn normals_of_four(
+        &self,
+        triangles: [usize; 4],
+        barycentric: [[f64; 3]; 4],
+    ) -> (Vectors4, Vectors4) {
+        let corners = triangles.map(|t| self.corners(t));
+        let corner = |i: usize| four_vectors(|k| corners[k][i]);
+        let (p0, p1, p2) = (corner(0), corner(1), corner(2));
+        let e1 = (p1.0 - p0.0, p1.1 - p0.1, p1.2 - p0.2);
+        let e2 = (p2.0 - p0.0, p2.1 - p0.1, p2.2 - p0.2);
+        // `Vec3::cross`.
+        let cross = (
+            e1.1 * e2.2 - e2.1 * e1.2,
+            e1.2 * e2.0 - e2.2 * e1.0,
+            e1.0 * e2.1 - e2.0 * e1.1,
+        );
+        let face = normalized_or(cross, (f64x4::ZERO, f64x4::ZERO, f64x4::ZERO));
+        let shading = match self.shading {
+            MeshShading::Flat => face,
+            MeshShading::Gouraud | MeshShading::Phong => {
+                let normals: [[Vec3; 3]; 4] = std::array::from_fn(|k| {
+                    let face = Vec3::new(
+                        face.0.as_array()[k],
+                        face.1.as_array()[k],
+                        face.2.as_array()[k],
+                    );
+                    self.corner_normals_or(triangles[k], face)
+                });
+                let weight = |i: usize| f64x4::from(barycentric.map(|b| b[i]));
+                let normal = |i: usize| four_vectors(|k| normals[k][i]);
+                let (b0, b1, b2) = (weight(0), weight(1), weight(2));
+                let (n0, n1, n2) = (normal(0), normal(1), normal(2));
+                // `b0·n0 + b1·n1 + b2·n2`, left to right.
+                let sum = (
+                    b0 * n0.0 + b1 * n1.0 + b2 * n2.0,
+                    b0 * n0.1 + b1 * n1.1 + b2 * n2.1,
+                    b0 * n0.2 + b1 * n1.2 + b2 * n2.2,
+                );
+                normalized_or(sum, face)
+            }
+        };
+        (face, shading)
     }
 
     fn interpolate_texcoord(&self, t: usize, b: [f64; 3]) -> Option<(f64, f64)> {
@@ -530,6 +589,19 @@ impl<'a> Quads<'a> {
             ShearedQuad::new(&rays[QUAD * q..(QUAD * q + QUAD).min(rays.len())])
         })
     }
+}
+
+/// glam's `normalize_or` in four lanes: `v · (1 / √(v·v))` where that reciprocal is finite
+/// and positive, `fallback` elsewhere.
+fn normalized_or(v: Vectors4, fallback: Vectors4) -> Vectors4 {
+    let length = (v.0 * v.0 + v.1 * v.1 + v.2 * v.2).sqrt();
+    let reciprocal = f64x4::ONE / length;
+    let usable = reciprocal.is_finite() & reciprocal.simd_gt(f64x4::ZERO);
+    (
+        usable.select(v.0 * reciprocal, fallback.0),
+        usable.select(v.1 * reciprocal, fallback.1),
+        usable.select(v.2 * reciprocal, fallback.2),
+    )
 }
 
 fn to_vec3(p: &[f32; 3]) -> Vec3 {
@@ -963,6 +1035,76 @@ mod tests {
         assert_eq!(hit.t, 2.0);
         assert!(mesh.occludes(&ray, Interval::new(0.0, 3.0)));
         assert!(!mesh.occludes(&ray, Interval::new(0.0, 1.5)));
+    }
+
+    /// Lane `k` of [`Mesh::normals_of_four`], as the two normals of [`Mesh::surface`].
+    fn lane(normals: (Vectors4, Vectors4), k: usize) -> [Vec3; 2] {
+        let at = |v: Vectors4| Vec3::new(v.0.as_array()[k], v.1.as_array()[k], v.2.as_array()[k]);
+        [at(normals.0), at(normals.1)]
+    }
+
+    fn assert_four_as_one(mesh: &Mesh, triangles: [usize; 4], barycentric: [[f64; 3]; 4]) {
+        let four = mesh.normals_of_four(triangles, barycentric);
+        for k in 0..4 {
+            let one = mesh.surface(triangles[k], barycentric[k]);
+            let [face, shading] = lane(four, k);
+            // Bit for bit: `==` would let −0 pass for +0.
+            let bits = |v: Vec3| v.to_array().map(f64::to_bits);
+            assert_eq!(bits(face), bits(one.face_normal), "lane {k}: face normal");
+            assert_eq!(
+                bits(shading),
+                bits(one.shading_normal),
+                "lane {k}: shading normal"
+            );
+        }
+    }
+
+    #[test]
+    fn four_hits_get_the_normals_of_each_hit_alone_where_the_shading_normal_falls_back() {
+        // Corner normals that cancel at the middle of an edge, and one that is zero: there
+        // the interpolated normal cannot be normalised and the face normal is taken.
+        let data = MeshData {
+            normals: vec![[0.0, 1.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 0.0]],
+            normal_indices: vec![[0, 1, 2], [0, 1, 2]],
+            ..quad()
+        };
+        let mesh = build(&data, MeshShading::Phong);
+        let weights = [
+            [0.5, 0.5, 0.0],
+            [0.0, 0.0, 1.0],
+            [0.2, 0.3, 0.5],
+            [1.0, 0.0, 0.0],
+        ];
+        assert_four_as_one(&mesh, [0, 1, 0, 1], weights);
+        assert_eq!(lane(mesh.normals_of_four([0; 4], weights), 0)[1], Vec3::Y);
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn four_hits_get_the_normals_of_each_hit_alone(
+            normals in proptest::collection::vec(
+                proptest::array::uniform3(-1.0f32..1.0), 162),
+            zeroed in proptest::collection::vec(0usize..162, 0..20),
+            triangles in proptest::array::uniform4(0usize..320),
+            weights in proptest::array::uniform4(proptest::array::uniform3(0.0f64..1.0)),
+        ) {
+            // An icosphere of 320 triangles, given its own unit normals (some of them zero,
+            // which the face normal replaces) or flat shading.
+            let mut data = icosphere(2);
+            let mut normals = normals;
+            for i in zeroed {
+                normals[i] = [0.0; 3];
+            }
+            data.normal_indices = data.position_indices.clone();
+            data.normals = normals;
+            let barycentric = weights.map(|[a, b, c]| {
+                let sum = a + b + c + 1e-9;
+                [a / sum, b / sum, c / sum]
+            });
+            for shading in [MeshShading::Phong, MeshShading::Flat] {
+                assert_four_as_one(&build(&data, shading), triangles, barycentric);
+            }
+        }
     }
 
     #[test]
