@@ -605,9 +605,9 @@ pub fn shade(
     let mut next = 0;
     while next < hits.len() {
         if surfaces.len % WIDTH == 0
-            && let Some((mesh, four, after)) = mesh_lanes(scene, hits, next)
+            && let Some((four, after)) = next_four(scene, hits, next)
         {
-            surfaces.push_mesh_chunk(scene, mesh, four);
+            surfaces.push_chunk(scene, four);
             next = after;
             if surfaces.len == PACKET {
                 surfaces.shade(
@@ -670,15 +670,15 @@ pub fn shade(
     }
 }
 
-/// The next four hits from `hits[next..]` (misses skipped) when they are all on one mesh
-/// whose surface points [`Surfaces::push_mesh_chunk`] can make four at a time, with the
-/// position after the fourth.
+/// The next four hits from `hits[next..]` (misses skipped), with the position after the
+/// fourth, when [`Surfaces::push_chunk`] can take them together: all on spheres and planes,
+/// or all on one mesh that is not Gouraud-shaded and has no vertex colours or textures.
 #[allow(clippy::type_complexity)]
-fn mesh_lanes<'a>(
+fn next_four<'a>(
     scene: &'a Scene,
     hits: &'a [PrimaryHit],
     next: usize,
-) -> Option<(&'a Mesh, [(usize, &'a Ray, &'a Intersection); WIDTH], usize)> {
+) -> Option<([(usize, &'a Ray, &'a Intersection); WIDTH], usize)> {
     let mut found = ArrayVec::<(usize, &Ray, &Intersection), WIDTH>::new();
     let mut position = next;
     while !found.is_full() {
@@ -688,20 +688,24 @@ fn mesh_lanes<'a>(
         }
         position += 1;
     }
-    let object = found[0].2.object;
-    let Shape::Mesh(mesh) = &scene.objects[object].shape else {
-        return None;
-    };
-    let plain = mesh.shading() != MeshShading::Gouraud
-        && !mesh.has_vertex_colors()
-        && found.iter().all(|&(_, _, hit)| {
-            hit.object == object
-                && scene.materials[mesh.material_of(hit.primitive as usize)]
-                    .diffuse_texture
-                    .is_none()
-        });
     let four = found.into_inner().ok()?;
-    plain.then_some((mesh, four, position))
+    let object = four[0].2.object;
+    let together = match &scene.objects[object].shape {
+        Shape::Mesh(mesh) => {
+            mesh.shading() != MeshShading::Gouraud
+                && !mesh.has_vertex_colors()
+                && four.iter().all(|&(_, _, hit)| {
+                    hit.object == object
+                        && scene.materials[mesh.material_of(hit.primitive as usize)]
+                            .diffuse_texture
+                            .is_none()
+                })
+        }
+        _ => four
+            .iter()
+            .all(|&(_, _, hit)| !matches!(scene.objects[hit.object].shape, Shape::Mesh(_))),
+    };
+    together.then_some((four, position))
 }
 
 /// The hits of a packet with what the equation needs of them, after the two-sided flip:
@@ -878,16 +882,11 @@ impl Surfaces {
         self.push_lane(index, vectors, None, material, material.ka);
     }
 
-    /// Adds four hits on `mesh` as the next chunk of lanes (the lanes filled so far must be
-    /// whole chunks): what [`render::surface_point`] and [`Surfaces::push_surface`] make of
-    /// each, made four at a time. Only for hits that [`mesh_lanes`] lets through: not
-    /// Gouraud-shaded, without vertex colours or textures.
-    fn push_mesh_chunk(
-        &mut self,
-        scene: &Scene,
-        mesh: &Mesh,
-        four: [(usize, &Ray, &Intersection); WIDTH],
-    ) {
+    /// Adds four hits as the next chunk of lanes (the lanes filled so far must be whole
+    /// chunks): what [`Surfaces::push`], or [`render::surface_point`] and
+    /// [`Surfaces::push_surface`], make of each, made four at a time. Only for hits that
+    /// [`next_four`] lets through.
+    fn push_chunk(&mut self, scene: &Scene, four: [(usize, &Ray, &Intersection); WIDTH]) {
         let c = self.len / WIDTH;
         let o = four_vectors(|k| four[k].1.origin);
         let d = four_vectors(|k| four[k].1.direction);
@@ -896,6 +895,38 @@ impl Surfaces {
         let point = (o.0 + t * d.0, o.1 + t * d.1, o.2 + t * d.2);
         let sign_bit = f64x4::splat(-0.0);
         let to_eye = (d.0 ^ sign_bit, d.1 ^ sign_bit, d.2 ^ sign_bit);
+        self.point.set_chunk(c, point);
+        self.to_eye.set_chunk(c, to_eye);
+        self.takes_light.0[c] = f64x4::ZERO;
+        self.has_specular.0[c] = f64x4::ZERO;
+        for (k, &(index, _, _)) in four.iter().enumerate() {
+            self.index[c * WIDTH + k] = index;
+        }
+        let objects = four.map(|(_, _, hit)| hit.object);
+        match &scene.objects[objects[0]].shape {
+            Shape::Mesh(mesh) => self.take_mesh_hits(scene, c, mesh, four, to_eye),
+            _ => {
+                for (object, same) in groups(objects) {
+                    self.take_object(scene, c, object as u32, same, point, to_eye);
+                }
+                // `N_g = N` on spheres and planes, read when other lanes are on a mesh.
+                self.geometric_normal.set_chunk(c, self.normal.chunk(c));
+            }
+        }
+        self.len += WIDTH;
+        self.active |= 0xF << (c * WIDTH);
+    }
+
+    /// The normals and materials of chunk `c`, whose four hits are on `mesh`, seen along
+    /// `to_eye`.
+    fn take_mesh_hits(
+        &mut self,
+        scene: &Scene,
+        c: usize,
+        mesh: &Mesh,
+        four: [(usize, &Ray, &Intersection); WIDTH],
+        to_eye: (f64x4, f64x4, f64x4),
+    ) {
         let (outward, shading) = mesh.normals_of_four(
             four.map(|(_, _, hit)| hit.primitive as usize),
             four.map(|(_, _, hit)| hit.barycentric),
@@ -904,29 +935,15 @@ impl Surfaces {
         let sign = dot(outward, to_eye)
             .simd_lt(f64x4::ZERO)
             .select(-f64x4::ONE, f64x4::ONE);
-        self.point.set_chunk(c, point);
-        self.to_eye.set_chunk(c, to_eye);
         self.geometric_normal
             .set_chunk(c, (sign * outward.0, sign * outward.1, sign * outward.2));
         self.normal
             .set_chunk(c, (sign * shading.0, sign * shading.1, sign * shading.2));
-        self.takes_light.0[c] = f64x4::ZERO;
-        self.has_specular.0[c] = f64x4::ZERO;
-        for (k, &(index, _, _)) in four.iter().enumerate() {
-            self.index[c * WIDTH + k] = index;
-        }
+        self.normals_agree = false;
         let materials = four.map(|(_, _, hit)| mesh.material_of(hit.primitive as usize));
-        let mut rest = 0xFu32;
-        while rest != 0 {
-            let material = materials[rest.trailing_zeros() as usize];
-            let same =
-                (0..WIDTH).fold(0, |bits, k| bits | u32::from(materials[k] == material) << k);
-            rest &= !same;
+        for (material, same) in groups(materials) {
             self.take_material(c, same, &scene.materials[material], None);
         }
-        self.len += WIDTH;
-        self.active |= 0xF << (c * WIDTH);
-        self.normals_agree = false;
     }
 
     /// Takes the packet's rays as the lanes, each where it is (lane `i` is hit `i`), when
@@ -1595,6 +1612,21 @@ fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
 /// The SIMD mask of the lanes whose bits are set in `bits`.
 fn mask_of(bits: u32) -> f64x4 {
     one_by_one(bits, |_| true)
+}
+
+/// The distinct values among four lanes' `values`, in order of their first lane, each with
+/// the lanes that hold it as bits.
+fn groups<T: Copy + PartialEq>(values: [T; WIDTH]) -> impl Iterator<Item = (T, u32)> {
+    let mut rest = 0xFu32;
+    std::iter::from_fn(move || {
+        if rest == 0 {
+            return None;
+        }
+        let value = values[rest.trailing_zeros() as usize];
+        let same = (0..WIDTH).fold(0, |bits, k| bits | u32::from(values[k] == value) << k);
+        rest &= !same;
+        Some((value, same))
+    })
 }
 
 /// Chunk `c` of `vectors` takes `value` in the lanes `same` (bits) and keeps its own in the
