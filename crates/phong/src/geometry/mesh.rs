@@ -8,7 +8,7 @@ use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
     ShearedQuad, ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
 };
-use crate::math::{Aabb, Interval, Ray, Vec3, Vectors4, four_vectors};
+use crate::math::{Aabb, Interval, Ray, Vec3, Vectors4};
 use crate::mesh::{MeshData, NO_INDEX};
 use wide::f64x4;
 
@@ -497,9 +497,7 @@ impl Mesh {
         triangles: [usize; 4],
         barycentric: [[f64; 3]; 4],
     ) -> (Vectors4, Vectors4) {
-        let corners = triangles.map(|t| self.corners(t));
-        let corner = |i: usize| four_vectors(|k| corners[k][i]);
-        let (p0, p1, p2) = (corner(0), corner(1), corner(2));
+        let [p0, p1, p2] = corners_of_four(&self.positions, triangles.map(|t| self.triangles[t]));
         let e1 = (p1.0 - p0.0, p1.1 - p0.1, p1.2 - p0.2);
         let e2 = (p2.0 - p0.0, p2.1 - p0.1, p2.2 - p0.2);
         // `Vec3::cross`.
@@ -512,18 +510,27 @@ impl Mesh {
         let shading = match self.shading {
             MeshShading::Flat => face,
             MeshShading::Gouraud | MeshShading::Phong => {
-                let normals: [[Vec3; 3]; 4] = std::array::from_fn(|k| {
-                    let face = Vec3::new(
-                        face.0.as_array()[k],
-                        face.1.as_array()[k],
-                        face.2.as_array()[k],
-                    );
-                    self.corner_normals_or(triangles[k], face)
-                });
+                // `Mesh::corner_normals_or`: the face normal where there are no normals, or
+                // where a corner's is zero.
+                let [n0, n1, n2] = if self.normals.is_empty() {
+                    [face; 3]
+                } else {
+                    let indices = triangles.map(|t| match &self.normal_indices {
+                        Some(indices) => indices[t],
+                        None => self.triangles[t],
+                    });
+                    corners_of_four(&self.normals, indices).map(|n| {
+                        let zero = f64x4::ZERO;
+                        let is_zero = n.0.simd_eq(zero) & n.1.simd_eq(zero) & n.2.simd_eq(zero);
+                        (
+                            is_zero.select(face.0, n.0),
+                            is_zero.select(face.1, n.1),
+                            is_zero.select(face.2, n.2),
+                        )
+                    })
+                };
                 let weight = |i: usize| f64x4::from(barycentric.map(|b| b[i]));
-                let normal = |i: usize| four_vectors(|k| normals[k][i]);
                 let (b0, b1, b2) = (weight(0), weight(1), weight(2));
-                let (n0, n1, n2) = (normal(0), normal(1), normal(2));
                 // `b0·n0 + b1·n1 + b2·n2`, left to right.
                 let sum = (
                     b0 * n0.0 + b1 * n1.0 + b2 * n2.0,
@@ -589,6 +596,22 @@ impl<'a> Quads<'a> {
             ShearedQuad::new(&rays[QUAD * q..(QUAD * q + QUAD).min(rays.len())])
         })
     }
+}
+
+/// The three corners of four triangles, lane `k` of corner `i` being
+/// `vertices[indices[k][i]]`.
+#[inline(always)]
+fn corners_of_four(vertices: &[[f32; 3]], indices: [[u32; 3]; 4]) -> [Vectors4; 3] {
+    let mut corners = [[[0.0; 4]; 3]; 3];
+    for (k, corners_of_lane) in indices.iter().enumerate() {
+        for (corner, &index) in corners.iter_mut().zip(corners_of_lane) {
+            let vertex = vertices[index as usize];
+            for axis in 0..3 {
+                corner[axis][k] = f64::from(vertex[axis]);
+            }
+        }
+    }
+    corners.map(|[x, y, z]| (f64x4::from(x), f64x4::from(y), f64x4::from(z)))
 }
 
 /// glam's `normalize_or` in four lanes: `v · (1 / √(v·v))` where that reciprocal is finite
