@@ -604,6 +604,12 @@ pub fn shade(
     surfaces.clear();
     let mut next = 0;
     while next < hits.len() {
+        // A miss takes no lane; skipping it first keeps `next_four` from scanning the same
+        // misses again.
+        if hits[next].1.is_none() {
+            next += 1;
+            continue;
+        }
         if surfaces.len % WIDTH == 0
             && let Some((four, after)) = next_four(scene, hits, next)
         {
