@@ -287,11 +287,31 @@ pub fn fits_lanes(scene: &Scene, rays: usize, objects: &[u32]) -> bool {
     rays <= PACKET
         && objects.iter().all(|&object| {
             let object = &scene.objects[object as usize];
-            let traced_mirror =
-                mirrors_traced && scene.materials[object.material].material.is_mirror();
-            let mesh = matches!(object.shape, Shape::Mesh(_));
-            !mesh && !traced_mirror
+            match &object.shape {
+                Shape::Mesh(mesh) => takes_in_lanes(scene, mesh),
+                _ => !(mirrors_traced && scene.materials[object.material].material.is_mirror()),
+            }
         })
+}
+
+/// Whether the hits on `mesh` can be made into lanes four at a time
+/// ([`Surfaces::take_mesh_lanes`]): not Gouraud-shaded (its lighting is evaluated at the
+/// corners), without vertex colours, with no texture that could apply to it (a texture
+/// needs the mesh's texture coordinates) and no mirror to trace among the scene's
+/// materials (a mesh's triangles may have any of them).
+fn takes_in_lanes(scene: &Scene, mesh: &Mesh) -> bool {
+    let mirrors_traced = scene.settings.max_depth > 0;
+    let textured = mesh.has_texture_coordinates()
+        && scene
+            .materials
+            .iter()
+            .any(|named| named.diffuse_texture.is_some());
+    let mirrored = mirrors_traced
+        && scene
+            .materials
+            .iter()
+            .any(|named| named.material.is_mirror());
+    mesh.shading() != MeshShading::Gouraud && !mesh.has_vertex_colors() && !textured && !mirrored
 }
 
 /// Traces the primary rays of `tile` against `objects`, as [`trace_primary`] does, when
@@ -910,7 +930,10 @@ impl Surfaces {
         }
         let objects = four.map(|(_, _, hit)| hit.object);
         match &scene.objects[objects[0]].shape {
-            Shape::Mesh(mesh) => self.take_mesh_hits(scene, c, mesh, four, to_eye),
+            Shape::Mesh(mesh) => {
+                let on = four.map(|(_, _, hit)| (hit.primitive as usize, hit.barycentric));
+                self.take_mesh_lanes(scene, c, mesh, 0xF, on, to_eye);
+            }
             _ => {
                 for (object, same) in groups(objects) {
                     self.take_object(scene, c, object as u32, same, point, to_eye);
@@ -923,38 +946,46 @@ impl Surfaces {
         self.active |= 0xF << (c * WIDTH);
     }
 
-    /// The normals and materials of chunk `c`, whose four hits are on `mesh`, seen along
-    /// `to_eye`.
-    fn take_mesh_hits(
+    /// The lanes `same` (bits) of chunk `c` met `mesh`, lane `k` at the weights `on[k].1` of
+    /// triangle `on[k].0`, seen along `to_eye`: their normals (flipped to face the viewer)
+    /// and materials, as [`render::surface_point`] and [`Surfaces::push_surface`] give them.
+    /// Only for the meshes that [`takes_in_lanes`] lets through.
+    fn take_mesh_lanes(
         &mut self,
         scene: &Scene,
         c: usize,
         mesh: &Mesh,
-        four: [(usize, &Ray, &Intersection); WIDTH],
+        same: u32,
+        mut on: [(usize, [f64; 3]); WIDTH],
         to_eye: (f64x4, f64x4, f64x4),
     ) {
-        let (outward, shading) = mesh.normals_of_four(
-            four.map(|(_, _, hit)| hit.primitive as usize),
-            four.map(|(_, _, hit)| hit.barycentric),
-        );
+        // The other lanes repeat a lane of the mesh; their results are not kept.
+        let first = on[same.trailing_zeros() as usize];
+        for k in (0..WIDTH).filter(|&k| same & (1 << k) == 0) {
+            on[k] = first;
+        }
+        let triangles = on.map(|(triangle, _)| triangle);
+        let (outward, shading) = mesh.normals_of_four(triangles, on.map(|(_, weights)| weights));
         // The two-sided flip of `render::surface_point`.
         let sign = dot(outward, to_eye)
             .simd_lt(f64x4::ZERO)
             .select(-f64x4::ONE, f64x4::ONE);
-        self.geometric_normal
-            .set_chunk(c, (sign * outward.0, sign * outward.1, sign * outward.2));
-        self.normal
-            .set_chunk(c, (sign * shading.0, sign * shading.1, sign * shading.2));
+        let flip = |v: (f64x4, f64x4, f64x4)| (sign * v.0, sign * v.1, sign * v.2);
+        blend(&mut self.geometric_normal, c, same, flip(outward));
+        blend(&mut self.normal, c, same, flip(shading));
         self.normals_agree = false;
-        let materials = four.map(|(_, _, hit)| mesh.material_of(hit.primitive as usize));
-        for (material, same) in groups(materials) {
-            self.take_material(c, same, &scene.materials[material], None);
+        let materials = triangles.map(|t| mesh.material_of(t));
+        for (material, lanes) in groups(materials) {
+            if lanes & same != 0 {
+                self.take_material(c, lanes & same, &scene.materials[material], None);
+            }
         }
     }
 
     /// Takes the packet's rays as the lanes, each where it is (lane `i` is hit `i`), when
-    /// every object they met is a sphere or a plane: what [`Surfaces::push`] makes of them
-    /// one by one, made a chunk at a time. A ray that met nothing leaves its lane inactive.
+    /// every object they may meet is a sphere, a plane or a mesh that [`takes_in_lanes`]
+    /// lets through: what [`Surfaces::push`] and [`Surfaces::push_surface`] make of them one
+    /// by one, made a chunk at a time. A ray that met nothing leaves its lane inactive.
     /// Returns the box of the points hit.
     fn take_rays(&mut self, scene: &Scene, rays: &RayPacket) -> Aabb {
         self.clear();
@@ -985,12 +1016,30 @@ impl Surfaces {
             self.mirror[lanes].fill(false);
             self.active |= u64::from(met) << (c * WIDTH);
             let mut rest = met;
+            let mut on_meshes = 0;
             while rest != 0 {
                 let object = objects[rest.trailing_zeros() as usize];
                 let same = lanes_meeting(object) & in_use;
                 rest &= !same;
-                self.take_object(scene, c, object, same, point, to_eye);
+                match &scene.objects[object as usize].shape {
+                    Shape::Mesh(mesh) => {
+                        let on = std::array::from_fn(|k| {
+                            let lane = c * WIDTH + k;
+                            (rays.primitive[lane] as usize, rays.barycentric[lane])
+                        });
+                        self.take_mesh_lanes(scene, c, mesh, same, on, to_eye);
+                        on_meshes |= same;
+                    }
+                    _ => self.take_object(scene, c, object, same, point, to_eye),
+                }
             }
+            // `N_g = N` on spheres and planes, read when lanes of the packet are on a mesh.
+            blend(
+                &mut self.geometric_normal,
+                c,
+                !on_meshes & 0xF,
+                self.normal.chunk(c),
+            );
             let (lowest, highest) = if met == 0xF {
                 (point, point)
             } else {

@@ -287,14 +287,17 @@ fn packets_agree_on_a_mesh_that_casts_shadows() {
     ]
     .concat();
     let floor = parse_scene(&text, "mesh-shadows.toml").expect("a valid scene");
-    // The last case gives the triangles two materials in turn, so that the four hits of a
-    // packet's chunk of lanes may have different materials.
+    // Two materials in turn on the triangles make the four hits of a chunk of lanes differ in
+    // material. One sample a pixel shades a tile from its ray packet's lanes as they are;
+    // two samples a pixel go through the tile's list of hits, four at a time.
     let cases = [
-        (MeshShading::Flat, false),
-        (MeshShading::Phong, false),
-        (MeshShading::Phong, true),
+        (MeshShading::Flat, false, 1),
+        (MeshShading::Phong, false, 1),
+        (MeshShading::Phong, true, 1),
+        (MeshShading::Phong, false, 2),
+        (MeshShading::Phong, true, 2),
     ];
-    for (shading, two_materials) in cases {
+    for (shading, two_materials, samples) in cases {
         let mut data = icosphere(2);
         if two_materials {
             let triangles = data.triangle_count();
@@ -322,8 +325,10 @@ fn packets_agree_on_a_mesh_that_casts_shadows() {
             shape: Shape::Mesh(Box::new(mesh)),
             material: 0,
         });
+        let mut settings = floor.settings.clone();
+        settings.samples = samples;
         let scene = Scene::new(
-            floor.settings.clone(),
+            settings,
             floor.camera.clone(),
             floor.ambient,
             floor.lights.clone(),
@@ -333,7 +338,7 @@ fn packets_agree_on_a_mesh_that_casts_shadows() {
         assert_eq!(
             mismatch(&scene),
             None,
-            "{shading:?}, two materials: {two_materials}"
+            "{shading:?}, two materials: {two_materials}, {samples} samples"
         );
     }
 }

@@ -482,6 +482,11 @@ impl Mesh {
             .unwrap_or(self.material) as usize
     }
 
+    /// Whether the mesh has texture coordinates, which a texture needs.
+    pub fn has_texture_coordinates(&self) -> bool {
+        !self.texcoord_indices.is_empty()
+    }
+
     /// Whether the mesh has vertex colours, which replace `kd` where they are given.
     pub fn has_vertex_colors(&self) -> bool {
         !self.color_indices.is_empty()
