@@ -950,6 +950,7 @@ impl Surfaces {
     /// triangle `on[k].0`, seen along `to_eye`: their normals (flipped to face the viewer)
     /// and materials, as [`render::surface_point`] and [`Surfaces::push_surface`] give them.
     /// Only for the meshes that [`takes_in_lanes`] lets through.
+    #[inline(never)]
     fn take_mesh_lanes(
         &mut self,
         scene: &Scene,
@@ -994,6 +995,8 @@ impl Surfaces {
         let infinity = f64x4::splat(f64::INFINITY);
         let mut low = (infinity, infinity, infinity);
         let mut high = (-infinity, -infinity, -infinity);
+        // The lanes on meshes, as bits.
+        let mut on_meshes = 0u64;
         for c in chunks(self.len) {
             let (o, d, t) = (rays.origin.chunk(c), rays.direction.chunk(c), rays.t.0[c]);
             // `Ray::at`: `o + t·d`; and `V = −d`, a flip of the sign bit as `Neg` is.
@@ -1016,7 +1019,6 @@ impl Surfaces {
             self.mirror[lanes].fill(false);
             self.active |= u64::from(met) << (c * WIDTH);
             let mut rest = met;
-            let mut on_meshes = 0;
             while rest != 0 {
                 let object = objects[rest.trailing_zeros() as usize];
                 let same = lanes_meeting(object) & in_use;
@@ -1028,18 +1030,11 @@ impl Surfaces {
                             (rays.primitive[lane] as usize, rays.barycentric[lane])
                         });
                         self.take_mesh_lanes(scene, c, mesh, same, on, to_eye);
-                        on_meshes |= same;
+                        on_meshes |= u64::from(same) << (c * WIDTH);
                     }
                     _ => self.take_object(scene, c, object, same, point, to_eye),
                 }
             }
-            // `N_g = N` on spheres and planes, read when lanes of the packet are on a mesh.
-            blend(
-                &mut self.geometric_normal,
-                c,
-                !on_meshes & 0xF,
-                self.normal.chunk(c),
-            );
             let (lowest, highest) = if met == 0xF {
                 (point, point)
             } else {
@@ -1068,6 +1063,13 @@ impl Surfaces {
                 high.1.fast_max(highest.1),
                 high.2.fast_max(highest.2),
             );
+        }
+        if on_meshes != 0 {
+            // `N_g = N` on spheres and planes: read, now that lanes are on a mesh.
+            for c in chunks(self.len) {
+                let others = !(on_meshes >> (c * WIDTH)) as u32 & 0xF;
+                blend(&mut self.geometric_normal, c, others, self.normal.chunk(c));
+            }
         }
         (0..WIDTH).fold(Aabb::EMPTY, |seen, k| Aabb {
             min: seen.min.min(lane_of(low, k)),
