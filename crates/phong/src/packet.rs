@@ -6,10 +6,11 @@
 //! ([`wide::f64x4`]: one AVX instruction in the workspace's x86-64-v3 build, two SSE2 ones
 //! in a build for any x86-64; see [`crate::cpu`]). The camera makes all the primary
 //! rays, each sphere and plane the tile may see is tested against all of them, and the
-//! equation is evaluated one light at a time for all the hits, shadow rays included (a mesh
-//! hit's surface point, its normals and material, is found by the one-ray code first). A
-//! tile that sees only spheres and planes keeps its hits where its rays are, lane `i` being
-//! ray `i` ([`trace_lanes`], [`shade_lanes`]); other tiles list their hits and fill the
+//! equation is evaluated one light at a time for all the hits, shadow rays included (the
+//! normals and materials of a mesh's hits are found four lanes at a time, or by the one-ray
+//! code for a Gouraud-shaded, textured or vertex-coloured mesh). A tile that sees only
+//! spheres, planes and meshes of the first kind keeps its hits where its rays are, lane `i`
+//! being ray `i` ([`trace_lanes`], [`shade_lanes`]); other tiles list their hits and fill the
 //! lanes from the list ([`trace_primary`], [`shade`]). A mesh is met by all the packet's
 //! rays at once, primary and then shadow rays, walking its BVH together
 //! ([`Mesh::intersect_bundle`], [`Mesh::occludes_bundle`]). What does not fit lanes stays
@@ -735,7 +736,7 @@ fn next_four<'a>(
 }
 
 /// The hits of a packet with what the equation needs of them, after the two-sided flip:
-/// `render::surface_point` in lanes for spheres and planes, its result for meshes.
+/// `render::surface_point` in lanes (its result, for the meshes it must be called for).
 struct Surfaces {
     /// How many lanes are filled, `active` or not.
     len: usize,
@@ -747,7 +748,7 @@ struct Surfaces {
     index: [usize; PACKET],
     point: Vectors,
     /// `N_g`, facing the viewer: the side a shadow ray leaves by. Not read while
-    /// `normals_agree` (and not written by [`Surfaces::take_rays`]).
+    /// `normals_agree` (and then not written by [`Surfaces::take_rays`]).
     geometric_normal: Vectors,
     /// Whether `N = N_g` in every lane, as on spheres and planes: then a lit lane's shadow
     /// ray leaves by the side of `N`.
@@ -1114,7 +1115,7 @@ impl Surfaces {
                 self.note_plane(object, u64::from(same) << (c * WIDTH));
                 (splat3(plane.normal), Some(object))
             }
-            // Never here: meshes are pushed from their surface points.
+            // Never here: meshes take their lanes in `take_mesh_lanes`.
             Shape::Mesh(_) => return,
         };
         let sign = dot(outward, to_eye)
