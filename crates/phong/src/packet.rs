@@ -636,41 +636,30 @@ pub fn shade(
         {
             surfaces.push_chunk(scene, four);
             next = after;
-            if surfaces.len == PACKET {
-                surfaces.shade(
-                    scene,
-                    hits,
-                    blockers,
-                    (light, diffuse, specular),
-                    stats,
-                    values,
-                );
-                surfaces.clear();
-            }
-            continue;
-        }
-        let index = next;
-        next += 1;
-        let (ray, hit) = &hits[index];
-        let Some(hit) = hit else {
-            continue;
-        };
-        let object = &scene.objects[hit.object];
-        match &object.shape {
-            Shape::Sphere(sphere) => {
-                let outward = sphere.normal_at(ray.at(hit.t));
-                surfaces.push(scene, index, ray, hit, outward, None);
-            }
-            Shape::Plane(plane) => {
-                let own_plane = Some(hit.object as u32);
-                surfaces.push(scene, index, ray, hit, plane.normal, own_plane);
-            }
-            Shape::Mesh(mesh) if mesh.shading() == MeshShading::Gouraud => {
-                values[index] = render::shade_among(scene, ray, hit, 0, stats, blockers).total();
+        } else {
+            let index = next;
+            next += 1;
+            let (ray, Some(hit)) = &hits[index] else {
                 continue;
-            }
-            Shape::Mesh(_) => {
-                surfaces.push_surface(index, &render::surface_point(scene, ray, hit));
+            };
+            let object = &scene.objects[hit.object];
+            match &object.shape {
+                Shape::Sphere(sphere) => {
+                    let outward = sphere.normal_at(ray.at(hit.t));
+                    surfaces.push(scene, index, ray, hit, outward, None);
+                }
+                Shape::Plane(plane) => {
+                    let own_plane = Some(hit.object as u32);
+                    surfaces.push(scene, index, ray, hit, plane.normal, own_plane);
+                }
+                Shape::Mesh(mesh) if mesh.shading() == MeshShading::Gouraud => {
+                    values[index] =
+                        render::shade_among(scene, ray, hit, 0, stats, blockers).total();
+                    continue;
+                }
+                Shape::Mesh(_) => {
+                    surfaces.push_surface(index, &render::surface_point(scene, ray, hit));
+                }
             }
         }
         if surfaces.len == PACKET {
