@@ -159,6 +159,53 @@ fn a_tile_of_camera_rays_walks_together() {
     );
 }
 
+/// Where the builder cannot split the triangles (they share the centre of their boxes), a
+/// leaf holds more than four, and is tested four at a time. A tile's rays still find what
+/// each finds alone: the first of the copies that tie, the flipped copy where only it is,
+/// and the tilted copy where it is nearest.
+#[test]
+fn a_bundle_finds_in_a_large_leaf_what_each_ray_finds_alone() {
+    let upright = [[-1.0f32, -1.0, 0.0], [1.0, -1.0, 0.0], [0.0, 1.0, 0.0]];
+    let flipped = [[-1.0f32, 1.0, 0.0], [1.0, 1.0, 0.0], [0.0, -1.0, 0.0]];
+    // Nearer the camera (at z = 4) at its top, farther at its bottom.
+    let tilted = [[-1.0f32, -1.0, -0.2], [1.0, -1.0, -0.2], [0.0, 1.0, 0.2]];
+    let triangles = [upright; 4]
+        .into_iter()
+        .chain([flipped; 2])
+        .chain([tilted; 2]);
+    let mut data = MeshData::default();
+    for corners in triangles {
+        let first = data.positions.len() as u32;
+        data.positions.extend(corners);
+        data.position_indices.push([first, first + 1, first + 2]);
+    }
+    let mesh = build(&data);
+    // A tile's rays across the square the triangles fill, all going the same way along
+    // each axis.
+    let origin = Vec3::new(-1.2, -1.2, 4.0);
+    let rays: Vec<Ray> = (0..64)
+        .map(|i| {
+            let (x, y) = (f64::from(i % 8), f64::from(i / 8));
+            let target = Vec3::new(-0.95 + 1.9 / 7.0 * x, -0.95 + 1.9 / 7.0 * y, 0.0);
+            Ray::new(origin, (target - origin).normalize())
+        })
+        .collect();
+    let (together, hits) = bundle_hits(&mesh, &rays);
+    assert!(together);
+    let mut found = [0; 8];
+    for (ray, hit) in rays.iter().zip(&hits) {
+        assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
+        assert_eq!(*hit, mesh.intersect(ray, Interval::POSITIVE));
+        if let Some((t, _)) = hit {
+            found[*t] += 1;
+        }
+    }
+    // The builder keeps the file's order in a leaf it cannot split: each kind's first copy
+    // is found, never a later one.
+    assert!(found[0] > 0 && found[4] > 0 && found[6] > 0, "{found:?}");
+    assert_eq!([found[1], found[2], found[3], found[5], found[7]], [0; 5]);
+}
+
 /// Rays from far outside aimed exactly at the corners and edge midpoints of a closed mesh
 /// all hit it: none slips through a crack between triangles.
 #[test]

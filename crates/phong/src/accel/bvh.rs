@@ -14,6 +14,8 @@
 //! The far end of each slab test is widened by a few ulps (Ize, "Robust BVH Ray Traversal",
 //! JCGT 2013), so that no ray that meets a primitive can miss the boxes around it.
 
+use std::ops::Range;
+
 use arrayvec::ArrayVec;
 use glam::{Vec3A, Vec4};
 use wide::f32x8;
@@ -379,6 +381,38 @@ impl<T, const N: usize> Stack<T, N> {
     }
 }
 
+/// A ray's closest hit so far in a walk of [`Bvh::closest_hits`], to which the test of a
+/// leaf offers the hits it finds.
+#[derive(Clone, Copy, Debug)]
+pub struct ClosestSoFar {
+    /// The ray's interval, ending at the closest hit so far.
+    range: Interval,
+    /// The closest hit so far: its primitive and `t`.
+    hit: Option<(usize, f64)>,
+}
+
+impl ClosestSoFar {
+    const NONE: Self = Self {
+        range: Interval::new(0.0, 0.0),
+        hit: None,
+    };
+
+    /// The interval in which a hit on `primitive` is the closest so far ([`tie_breaking`]):
+    /// the interval to test `primitive` with.
+    #[inline(always)]
+    pub fn interval_for(&self, primitive: usize) -> Interval {
+        tie_breaking(self.range, self.hit, primitive)
+    }
+
+    /// Makes the hit on `primitive` at `t`, which lies in `self.interval_for(primitive)`,
+    /// the closest so far.
+    #[inline(always)]
+    pub fn take(&mut self, primitive: usize, t: f64) {
+        self.range.max = t;
+        self.hit = Some((primitive, t));
+    }
+}
+
 /// The interval to test `primitive` with, `range` ending at the closest hit so far: one ulp
 /// longer when `primitive` comes before that hit's in the build's order, so that a hit at
 /// the same `t` takes its place. (A leaf visited later may hold a primitive that comes
@@ -720,29 +754,33 @@ impl Bvh {
     /// rays still looking there, eight in one SIMD value, with the arithmetic of the one-ray
     /// walk (so each ray meets the boxes it meets alone); the children met by any ray are
     /// visited, nearest first along the first ray, each with the rays that met it, and a
-    /// leaf's primitives are tested for each of those rays in turn. A ray's answer is the
-    /// closest of the primitives it is tested against, ties to the first in the build's
-    /// order: what the one-ray walk finds, whichever order the leaves come in.
+    /// leaf's primitives are tested for those rays. A ray's answer is the closest of the
+    /// primitives it is tested against, ties to the first in the build's order: what the
+    /// one-ray walk finds, whichever order the leaves come in.
     ///
-    /// `intersect(k, i, interval)` tests primitive `i` for ray `k`, as `intersect` does for
-    /// [`Bvh::closest_hit`]; `intervals[k]` is ray `k`'s interval.
+    /// `test_leaf(rays, primitives, so_far)` tests the leaf's `primitives` for each ray `k`
+    /// whose bit is set in `rays`, in order, offering each hit to `so_far[k]`
+    /// ([`ClosestSoFar`]) as `intersect` would return it to [`Bvh::closest_hit`];
+    /// `intervals[k]` is ray `k`'s interval.
     pub fn closest_hits<F>(
         &self,
         entry: Entry,
         rays: &BundleRays,
         intervals: &[Interval],
         closest: &mut [Option<(usize, f64)>],
-        mut intersect: F,
+        mut test_leaf: F,
     ) where
-        F: FnMut(usize, usize, Interval) -> Option<f64>,
+        F: FnMut(u64, Range<usize>, &mut [ClosestSoFar; BUNDLE]),
     {
         let len = rays.len.min(intervals.len()).min(closest.len());
         closest[..len].fill(None);
         if self.nodes.is_empty() || len == 0 {
             return;
         }
-        let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
-        ranges[..len].copy_from_slice(&intervals[..len]);
+        let mut so_far = [ClosestSoFar::NONE; BUNDLE];
+        for (ray, &interval) in so_far.iter_mut().zip(&intervals[..len]) {
+            ray.range = interval;
+        }
         // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
         let (t_min, mut bounds) = bounds_in_lanes(&intervals[..len], pruning_bound);
         let all = first_bits(len);
@@ -770,18 +808,16 @@ impl Bvh {
                     continue;
                 }
                 let first = node.child[slot] as usize;
+                test_leaf(
+                    rays_met,
+                    first..first + node.count[slot] as usize,
+                    &mut so_far,
+                );
                 let mut each = rays_met;
                 while each != 0 {
                     let k = each.trailing_zeros() as usize;
                     each &= each - 1;
-                    for primitive in first..first + node.count[slot] as usize {
-                        let range = tie_breaking(ranges[k], closest[k], primitive);
-                        if let Some(t) = intersect(k, primitive, range) {
-                            ranges[k].max = t;
-                            bounds[k] = pruning_bound(t);
-                            closest[k] = Some((primitive, t));
-                        }
-                    }
+                    bounds[k] = pruning_bound(so_far[k].range.max);
                 }
             }
             // The farthest inner child goes on the stack first, the nearest is next.
@@ -791,6 +827,9 @@ impl Bvh {
                 }
                 visit = Some(nearest);
             }
+        }
+        for (answer, ray) in closest[..len].iter_mut().zip(&so_far) {
+            *answer = ray.hit;
         }
     }
 

@@ -9,4 +9,6 @@
 mod bvh;
 
 pub(crate) use bvh::Bounds32;
-pub use bvh::{BUNDLE, BundleRays, Bvh, Entry, QUAD, closest_hit_brute_force, quads_of};
+pub use bvh::{
+    BUNDLE, BundleRays, Bvh, ClosestSoFar, Entry, QUAD, closest_hit_brute_force, quads_of,
+};

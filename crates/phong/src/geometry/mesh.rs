@@ -347,15 +347,62 @@ impl Mesh {
         hits[..len].fill(None);
         let mut closest = [None; BUNDLE];
         let intervals = &intervals[..len];
-        self.bvh
-            .closest_hits(entry, &bundle, intervals, &mut closest, |k, t, interval| {
-                let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
-                let [p0, p1, p2] = self.corners(t);
-                let hit = intersect_triangle(ray, p0, p1, p2, interval)?;
-                hits[k] = Some((t, hit));
-                Some(hit.t)
-            });
+        self.bvh.closest_hits(
+            entry,
+            &bundle,
+            intervals,
+            &mut closest,
+            |rays_met, leaf, so_far| {
+                // Four triangles at a time (a leaf holds more only where the builder could
+                // not split it), each ray offering its hits in the leaf's order, as the
+                // triangles are tested one by one: each hit must beat the ones before it.
+                for first in leaf.clone().step_by(QUAD) {
+                    let four = first..leaf.end.min(first + QUAD);
+                    if four.len() == 1 {
+                        let [p0, p1, p2] = self.corners(first);
+                        for k in bits(rays_met) {
+                            let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
+                            let interval = so_far[k].interval_for(first);
+                            if let Some(hit) = intersect_triangle(ray, p0, p1, p2, interval) {
+                                so_far[k].take(first, hit.t);
+                                hits[k] = Some((first, hit));
+                            }
+                        }
+                        continue;
+                    }
+                    // The corners in lanes, gathered once for all the rays.
+                    let corners = self.corners_in_lanes(&four);
+                    let lanes = (1u32 << four.len()) - 1;
+                    for k in bits(rays_met) {
+                        let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
+                        let met = ray.meet_four(&corners, lanes);
+                        for i in bits(u64::from(met.met)) {
+                            let triangle = first + i;
+                            if so_far[k].interval_for(triangle).surrounds(met.t[i]) {
+                                so_far[k].take(triangle, met.t[i]);
+                                hits[k] = Some((triangle, met.hit(i)));
+                            }
+                        }
+                    }
+                }
+            },
+        );
         true
+    }
+
+    /// The corners of the (two to four) triangles `four` in lanes, lane `i` holding triangle
+    /// `four.start + i`; the lanes past them repeat the first.
+    #[inline(always)]
+    fn corners_in_lanes(&self, four: &std::ops::Range<usize>) -> [Vectors4; 3] {
+        let indices = std::array::from_fn(|i| {
+            let t = if i < four.len() {
+                four.start + i
+            } else {
+                four.start
+            };
+            self.triangles[t]
+        });
+        corners_of_four(&self.positions, indices)
     }
 
     /// Whether any triangle meets `ray` with `t` in `interval`.
@@ -601,6 +648,17 @@ impl<'a> Quads<'a> {
             ShearedQuad::new(&rays[QUAD * q..(QUAD * q + QUAD).min(rays.len())])
         })
     }
+}
+
+/// The set bits of `mask`, lowest first.
+#[inline(always)]
+fn bits(mask: u64) -> impl Iterator<Item = usize> {
+    let mut rest = mask;
+    std::iter::from_fn(move || {
+        let bit = (rest != 0).then(|| rest.trailing_zeros() as usize)?;
+        rest &= rest - 1;
+        Some(bit)
+    })
 }
 
 /// The three corners of four triangles, lane `k` of corner `i` being

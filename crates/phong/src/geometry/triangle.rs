@@ -9,7 +9,7 @@
 
 use wide::f64x4;
 
-use crate::math::{Interval, Ray, Vec3};
+use crate::math::{Interval, Ray, Vec3, Vectors4};
 
 /// A ray prepared for triangle tests: the axis permutation and shear of Woop et al.
 #[derive(Clone, Copy, Debug)]
@@ -109,6 +109,95 @@ pub fn intersect_triangle(
         corners: [p0, p1, p2],
         interval,
     })
+}
+
+/// What [`ShearedRay::meet_four`] finds: in each lane, the edge functions and the distance
+/// that [`intersect_triangle`] computes for that lane's triangle.
+#[derive(Clone, Copy, Debug)]
+pub struct FourTriangleHits {
+    /// The lanes (bit `i`: lane `i`) whose triangle the ray's line meets: its three edge
+    /// functions do not differ in sign, and their sum is not zero. Each still needs its `t`
+    /// inside the interval.
+    pub met: u32,
+    /// Each lane's `t`.
+    pub t: [f64; 4],
+    /// Each lane's edge functions `(u, v, w)` and their sum, the determinant: the lane's
+    /// barycentric weights are `u / determinant`, `v / determinant`, `w / determinant`.
+    pub edges: [[f64; 4]; 4],
+}
+
+impl FourTriangleHits {
+    /// Lane `i`'s hit at `t`, with its barycentric weights divided out as
+    /// [`intersect_triangle`] divides them.
+    pub fn hit(&self, i: usize) -> TriangleHit {
+        let [u, v, w, determinant] = self.edges.map(|lanes| lanes[i]);
+        TriangleHit {
+            t: self.t[i],
+            barycentric: [u / determinant, v / determinant, w / determinant],
+        }
+    }
+}
+
+impl ShearedRay {
+    /// [`intersect_triangle`] against four triangles at once (lane `i` of each corner:
+    /// triangle `i`), for the lanes of `lanes`: the same operations in the same order, lane
+    /// by lane, so each lane's answer is the one-triangle test's, bit for bit, before the
+    /// interval is applied (which the caller does, triangle by triangle, as the closest hit
+    /// moves).
+    #[inline(always)]
+    pub fn meet_four(&self, corners: &[Vectors4; 3], lanes: u32) -> FourTriangleHits {
+        match self.axes {
+            Axes::Yzx => self.meet_four_in_frame::<1, 2, 0>(corners, lanes),
+            Axes::Zyx => self.meet_four_in_frame::<2, 1, 0>(corners, lanes),
+            Axes::Zxy => self.meet_four_in_frame::<2, 0, 1>(corners, lanes),
+            Axes::Xzy => self.meet_four_in_frame::<0, 2, 1>(corners, lanes),
+            Axes::Xyz => self.meet_four_in_frame::<0, 1, 2>(corners, lanes),
+            Axes::Yxz => self.meet_four_in_frame::<1, 0, 2>(corners, lanes),
+        }
+    }
+
+    /// [`ShearedRay::meet_four`] for the ray's permutation `(KX, KY, KZ)`.
+    #[inline(always)]
+    fn meet_four_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
+        &self,
+        corners: &[Vectors4; 3],
+        lanes: u32,
+    ) -> FourTriangleHits {
+        let origin = [self.origin.x, self.origin.y, self.origin.z].map(f64x4::splat);
+        let relative = |p: &Vectors4| {
+            let p = [p.0, p.1, p.2];
+            [p[KX] - origin[KX], p[KY] - origin[KY], p[KZ] - origin[KZ]]
+        };
+        let [[a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]] = corners.each_ref().map(relative);
+        let [shear_x, shear_y, shear_z] =
+            [self.shear.x, self.shear.y, self.shear.z].map(f64x4::splat);
+        let (ax, ay) = (a_x - shear_x * a_z, a_y - shear_y * a_z);
+        let (bx, by) = (b_x - shear_x * b_z, b_y - shear_y * b_z);
+        let (cx, cy) = (c_x - shear_x * c_z, c_y - shear_y * c_z);
+        let u = cx * by - cy * bx;
+        let v = ax * cy - ay * cx;
+        let w = bx * ay - by * ax;
+        let zero = f64x4::ZERO;
+        let some_negative = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
+        let some_positive = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
+        let straddles = (some_negative & some_positive).to_bitmask();
+        let mut hits = FourTriangleHits {
+            met: 0,
+            t: [0.0; 4],
+            edges: [[0.0; 4]; 4],
+        };
+        // Most leaves' triangles all miss: then no distance, and no division, is needed.
+        if straddles & lanes == lanes {
+            return hits;
+        }
+        let determinant = u + v + w;
+        let (az, bz, cz) = (shear_z * a_z, shear_z * b_z, shear_z * c_z);
+        let t = (u * az + v * bz + w * cz) / determinant;
+        hits.met = !straddles & determinant.simd_ne(zero).to_bitmask() & lanes;
+        hits.t = t.to_array();
+        hits.edges = [u, v, w, determinant].map(f64x4::to_array);
+        hits
+    }
 }
 
 /// The watertight test of one prepared ray, against any triangle.
@@ -493,6 +582,44 @@ mod tests {
             let corners = corners.map(Vec3::from_array);
             assert_quad_matches_alone(&rays, corners, ends.map(|end| Interval::new(0.0, end)));
             assert_quad_matches_alone(&rays[..2], corners, [Interval::POSITIVE; 4]);
+        }
+
+        /// Lane by lane, `meet_four` and an interval give what `intersect_triangle` gives,
+        /// bit for bit, for triangles the ray meets, misses, or that are degenerate (a
+        /// corner repeated: a zero determinant), in any of the six frames.
+        #[test]
+        fn one_ray_against_four_triangles_finds_what_each_finds_alone(
+            origin in proptest::array::uniform3(-3.0f64..3.0),
+            aim in proptest::array::uniform3(-0.6f64..0.6),
+            triangles in proptest::array::uniform4(
+                proptest::array::uniform3(proptest::array::uniform3(-1.0f64..1.0))
+            ),
+            degenerate in 0usize..5,
+            lanes in 1u32..16,
+            end in 0.5f64..6.0,
+        ) {
+            let mut triangles = triangles.map(|corners| corners.map(Vec3::from_array));
+            if let Some(triangle) = triangles.get_mut(degenerate) {
+                triangle[2] = triangle[0];
+            }
+            let origin = Vec3::from_array(origin);
+            let direction = (Vec3::from_array(aim) - origin).normalize();
+            let ray = ShearedRay::new(&Ray::new(origin, direction));
+            let corners: [Vectors4; 3] = std::array::from_fn(|c| {
+                crate::math::four_vectors(|i| triangles[i][c])
+            });
+            let four = ray.meet_four(&corners, lanes);
+            for interval in [Interval::POSITIVE, Interval::new(0.0, end)] {
+                for (i, [p0, p1, p2]) in triangles.into_iter().enumerate() {
+                    if lanes & (1 << i) == 0 {
+                        proptest::prop_assert_eq!(four.met & (1 << i), 0);
+                        continue;
+                    }
+                    let in_lanes = (four.met & (1 << i) != 0 && interval.surrounds(four.t[i]))
+                        .then(|| four.hit(i));
+                    proptest::prop_assert_eq!(in_lanes, intersect_triangle(&ray, p0, p1, p2, interval));
+                }
+            }
         }
     }
 }
