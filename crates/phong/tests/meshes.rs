@@ -196,8 +196,8 @@ fn a_bundle_finds_in_a_large_leaf_what_each_ray_finds_alone() {
     for (ray, hit) in rays.iter().zip(&hits) {
         assert_eq!(*hit, mesh.intersect_brute_force(ray, Interval::POSITIVE));
         assert_eq!(*hit, mesh.intersect(ray, Interval::POSITIVE));
-        if let Some((t, _)) = hit {
-            found[*t] += 1;
+        if let Some((triangle, _)) = hit {
+            found[*triangle] += 1;
         }
     }
     // The builder keeps the file's order in a leaf it cannot split: each kind's first copy

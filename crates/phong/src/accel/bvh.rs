@@ -397,8 +397,9 @@ impl ClosestSoFar {
         hit: None,
     };
 
-    /// The interval in which a hit on `primitive` is the closest so far ([`tie_breaking`]):
-    /// the interval to test `primitive` with.
+    /// The interval in which a hit on `primitive` is the closest so far, the interval to
+    /// test `primitive` with: up to the closest hit's `t`, and one ulp beyond it when
+    /// `primitive` comes first in the build's order, so that a tie goes to the first.
     #[inline(always)]
     pub fn interval_for(&self, primitive: usize) -> Interval {
         tie_breaking(self.range, self.hit, primitive)
