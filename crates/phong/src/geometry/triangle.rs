@@ -168,9 +168,43 @@ impl ShearedRay {
             let p = [p.0, p.1, p.2];
             [p[KX] - origin[KX], p[KY] - origin[KY], p[KZ] - origin[KZ]]
         };
-        let [[a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]] = corners.each_ref().map(relative);
-        let [shear_x, shear_y, shear_z] =
-            [self.shear.x, self.shear.y, self.shear.z].map(f64x4::splat);
+        let shear = [self.shear.x, self.shear.y, self.shear.z].map(f64x4::splat);
+        let edges = EdgesInLanes::of(corners.each_ref().map(relative), shear);
+        let mut hits = FourTriangleHits {
+            met: 0,
+            t: [0.0; 4],
+            edges: [[0.0; 4]; 4],
+        };
+        // Most leaves' triangles all miss: then no distance, and no division, is needed.
+        if edges.straddle & lanes == lanes {
+            return hits;
+        }
+        let (determinant, t) = edges.distance(shear[2]);
+        hits.met = !edges.straddle & determinant.simd_ne(f64x4::ZERO).to_bitmask() & lanes;
+        hits.t = t.to_array();
+        let EdgesInLanes { u, v, w, .. } = edges;
+        hits.edges = [u, v, w, determinant].map(f64x4::to_array);
+        hits
+    }
+}
+
+/// [`intersect_in_frame`]'s edge functions in four lanes, from the corners relative to the
+/// ray's origin and permuted into its frame (`[a, b, c]`, each `[x, y, z]`), with the same
+/// operations in the same order: what a quad of rays and a ray against four triangles share.
+struct EdgesInLanes {
+    u: f64x4,
+    v: f64x4,
+    w: f64x4,
+    /// The lanes whose edge functions differ in sign (bit `i`: lane `i`): the ray misses.
+    straddle: u32,
+    /// The corners' permuted `z`, for the distance.
+    z: [f64x4; 3],
+}
+
+impl EdgesInLanes {
+    #[inline(always)]
+    fn of(corners: [[f64x4; 3]; 3], [shear_x, shear_y, _]: [f64x4; 3]) -> Self {
+        let [[a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]] = corners;
         let (ax, ay) = (a_x - shear_x * a_z, a_y - shear_y * a_z);
         let (bx, by) = (b_x - shear_x * b_z, b_y - shear_y * b_z);
         let (cx, cy) = (c_x - shear_x * c_z, c_y - shear_y * c_z);
@@ -180,23 +214,22 @@ impl ShearedRay {
         let zero = f64x4::ZERO;
         let some_negative = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
         let some_positive = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
-        let straddles = (some_negative & some_positive).to_bitmask();
-        let mut hits = FourTriangleHits {
-            met: 0,
-            t: [0.0; 4],
-            edges: [[0.0; 4]; 4],
-        };
-        // Most leaves' triangles all miss: then no distance, and no division, is needed.
-        if straddles & lanes == lanes {
-            return hits;
+        Self {
+            u,
+            v,
+            w,
+            straddle: (some_negative & some_positive).to_bitmask(),
+            z: [a_z, b_z, c_z],
         }
+    }
+
+    /// The determinant `u + v + w` and the distance `t` in each lane.
+    #[inline(always)]
+    fn distance(&self, shear_z: f64x4) -> (f64x4, f64x4) {
+        let Self { u, v, w, .. } = *self;
         let determinant = u + v + w;
-        let (az, bz, cz) = (shear_z * a_z, shear_z * b_z, shear_z * c_z);
-        let t = (u * az + v * bz + w * cz) / determinant;
-        hits.met = !straddles & determinant.simd_ne(zero).to_bitmask() & lanes;
-        hits.t = t.to_array();
-        hits.edges = [u, v, w, determinant].map(f64x4::to_array);
-        hits
+        let [az, bz, cz] = self.z.map(|z| shear_z * z);
+        (determinant, (u * az + v * bz + w * cz) / determinant)
     }
 }
 
@@ -381,31 +414,17 @@ impl ShearedQuad {
     ) -> u32 {
         let relative = |p: Vec3, axis: usize| f64x4::splat(p[axis]) - self.origin[axis];
         let in_frame = |p: Vec3| [relative(p, KX), relative(p, KY), relative(p, KZ)];
-        let ([a_x, a_y, a_z], [b_x, b_y, b_z], [c_x, c_y, c_z]) =
-            (in_frame(p0), in_frame(p1), in_frame(p2));
-        let [shear_x, shear_y, shear_z] = self.shear;
-        let (ax, ay) = (a_x - shear_x * a_z, a_y - shear_y * a_z);
-        let (bx, by) = (b_x - shear_x * b_z, b_y - shear_y * b_z);
-        let (cx, cy) = (c_x - shear_x * c_z, c_y - shear_y * c_z);
-        let u = cx * by - cy * bx;
-        let v = ax * cy - ay * cx;
-        let w = bx * ay - by * ax;
-        let zero = f64x4::ZERO;
-        let some_negative = u.simd_lt(zero) | v.simd_lt(zero) | w.simd_lt(zero);
-        let some_positive = u.simd_gt(zero) | v.simd_gt(zero) | w.simd_gt(zero);
-        let straddles = (some_negative & some_positive).to_bitmask();
+        let edges = EdgesInLanes::of([in_frame(p0), in_frame(p1), in_frame(p2)], self.shear);
         // Most tests miss in every lane (an edge between the ray and the triangle): then the
         // distance, and its division, are not needed.
-        if straddles & lanes == lanes {
+        if edges.straddle & lanes == lanes {
             return 0;
         }
-        let determinant = u + v + w;
-        let (az, bz, cz) = (shear_z * a_z, shear_z * b_z, shear_z * c_z);
-        let t = (u * az + v * bz + w * cz) / determinant;
+        let (determinant, t) = edges.distance(self.shear[2]);
         let min = f64x4::from(intervals.map(|interval| interval.min));
         let max = f64x4::from(intervals.map(|interval| interval.max));
-        let inside = min.simd_lt(t) & t.simd_lt(max) & determinant.simd_ne(zero);
-        inside.to_bitmask() & !straddles & 0xF
+        let inside = min.simd_lt(t) & t.simd_lt(max) & determinant.simd_ne(f64x4::ZERO);
+        inside.to_bitmask() & !edges.straddle & 0xF
     }
 }
 
