@@ -61,7 +61,7 @@ pub struct RenderArgs {
     /// Turn every shadow off (render.shadows = false).
     #[arg(long)]
     pub no_shadows: bool,
-    /// Worker threads [default: one per core].
+    /// Worker threads, for loading the meshes and for the render [default: one per core].
     #[arg(long, value_name = "N", value_parser = clap::value_parser!(u32).range(1..=1024))]
     pub threads: Option<u32>,
     /// Print nothing but errors: no progress bar, no summary.

@@ -81,14 +81,23 @@ fn error_chain(error: &anyhow::Error) -> String {
 
 fn run_render(args: &RenderArgs) -> Result<()> {
     let limits = args.limits.limits();
-    let mut scene = match &args.scene {
-        Some(path) => load_scene_with_limits(path, limits)?,
-        None => parse_scene_with(
-            BUILTIN_SCENE,
-            "<built-in scene>",
-            &SceneOptions::from_files("").with_limits(limits),
-        )?,
-    };
+    // One pool for the whole job: `--threads` counts for loading the meshes (parsing,
+    // normals, the BVH) as for the render, and no second pool is started in between.
+    let threads = args.threads.map_or(0, |n| n as usize);
+    let pool = rayon::ThreadPoolBuilder::new()
+        .num_threads(threads)
+        .build()
+        .context("cannot start the render threads")?;
+    let mut scene = pool.install(|| -> Result<Scene> {
+        Ok(match &args.scene {
+            Some(path) => load_scene_with_limits(path, limits)?,
+            None => parse_scene_with(
+                BUILTIN_SCENE,
+                "<built-in scene>",
+                &SceneOptions::from_files("").with_limits(limits),
+            )?,
+        })
+    })?;
     scene
         .apply_overrides(&overrides(args), &limits)
         .context("a command-line flag is out of range")?;
@@ -99,12 +108,6 @@ fn run_render(args: &RenderArgs) -> Result<()> {
         .unwrap_or_else(|| default_output(args.scene.as_deref()));
     let format = output::check_output_path(&output)?;
     let aovs = parse_aovs(&args.aov)?;
-
-    let threads = args.threads.map_or(0, |n| n as usize);
-    let pool = rayon::ThreadPoolBuilder::new()
-        .num_threads(threads)
-        .build()
-        .context("cannot start the render threads")?;
 
     // Ctrl-C stops the render between rows; nothing is written, and no temporary file
     // exists yet. (An interrupt during the atomic save lets the save finish.)
