@@ -368,11 +368,12 @@ pub(crate) struct ObjCounts {
 /// raises the threshold to that buffer's size, and the load that follows then kept 14 MB
 /// more resident on the dragon (111 MB against 98 MB at the render's peak, measured).
 ///
-/// With the `parallel` feature, on Unix, a file of at least 8 MiB is counted in two halves
+/// With the `parallel` feature, on Unix, a file of at least 1 MiB is counted in two halves
 /// at once, cut at the first line that starts in its second half (the dragon's scan: 27 ms
-/// on one thread).
+/// on one thread; from 1 MiB rather than 8 since session 15, for the bunny's 2.4 MB: its
+/// load 0.9 % faster).
 fn count_obj_file(file: &Path) -> std::io::Result<ObjCounts> {
-    count_obj_file_with(file, 8 << 20)
+    count_obj_file_with(file, 1 << 20)
 }
 
 /// [`count_obj_file`], in halves from `parallel_from` bytes on.
