@@ -30,9 +30,11 @@ const BINS: usize = 16;
 /// Beyond this depth of the binary tree nodes are split in half by count, which bounds the
 /// depth by `MAX_DEPTH + 32` whatever the input.
 const MAX_DEPTH: usize = 64;
-/// Below this many primitives a subtree is built on the current thread.
+/// Below this many primitives a subtree is built on the current thread. (4096 until
+/// session 15: 1024 balances the two threads better, the bunny's load 2.0 % and the dragon's
+/// 1.4 % faster, 41 and 21 alternating pairs; 256 gained nothing more.)
 #[cfg(feature = "parallel")]
-const PARALLEL_THRESHOLD: usize = 4096;
+const PARALLEL_THRESHOLD: usize = 1024;
 /// Above this many primitives a node's binning pass is split between threads.
 #[cfg(feature = "parallel")]
 const PARALLEL_BINNING: usize = 1 << 16;
