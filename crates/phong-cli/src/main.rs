@@ -101,7 +101,8 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     scene
         .apply_overrides(&overrides(args), &limits)
         .context("a command-line flag is out of range")?;
-    print_warnings(&scene);
+    // In the pool, whose threads would otherwise wait: the lint probes the image in parallel.
+    pool.install(|| print_warnings(&scene));
     let output = args
         .output
         .clone()

@@ -44,34 +44,30 @@ pub fn lint(scene: &Scene) -> Vec<String> {
 
 /// Each light for which `N·L ≤ 0` at every surface point the camera sees (probed on a grid
 /// of pixel-centre rays): such a light adds nothing to the picture.
+///
+/// With the `parallel` feature the grid's rows are probed in parallel: the probe runs
+/// between loading and rendering, where it would otherwise leave all threads but one idle.
 fn lights_below_every_surface(scene: &Scene) -> Vec<String> {
-    let settings = &scene.settings;
-    let columns = settings.width.min(PROBE_GRID);
-    let rows = settings.height.min(PROBE_GRID);
-    let mut lights_something = vec![false; scene.lights.len()];
-    let mut any_hit = false;
-    for row in 0..rows {
-        for column in 0..columns {
-            // Spread the probes evenly over the image, each through a pixel centre.
-            let x = (u64::from(column) * u64::from(settings.width) / u64::from(columns)) as u32;
-            let y = (u64::from(row) * u64::from(settings.height) / u64::from(rows)) as u32;
-            let ray = scene
-                .camera
-                .pixel_center_ray(x, y, settings.width, settings.height);
-            let Some(hit) = scene.closest_hit(&ray, Interval::POSITIVE) else {
-                continue;
-            };
-            any_hit = true;
-            let surface = render::surface_point(scene, &ray, &hit);
-            for (lit, light) in lights_something.iter_mut().zip(&scene.lights) {
-                if let Some(incidence) = light.incidence(surface.point)
-                    && surface.normal.dot(incidence.to_light) > 0.0
-                {
-                    *lit = true;
-                }
-            }
-        }
-    }
+    let rows = scene.settings.height.min(PROBE_GRID);
+    let nothing = || Probe::nothing(scene.lights.len());
+    #[cfg(feature = "parallel")]
+    let Probe {
+        any_hit,
+        lights_something,
+    } = {
+        use rayon::prelude::*;
+        (0..rows)
+            .into_par_iter()
+            .map(|row| probe_row(scene, row, rows))
+            .reduce(nothing, Probe::join)
+    };
+    #[cfg(not(feature = "parallel"))]
+    let Probe {
+        any_hit,
+        lights_something,
+    } = (0..rows)
+        .map(|row| probe_row(scene, row, rows))
+        .fold(nothing(), Probe::join);
     if !any_hit {
         return Vec::new();
     }
@@ -87,6 +83,60 @@ fn lights_below_every_surface(scene: &Scene) -> Vec<String> {
             )
         })
         .collect()
+}
+
+/// What a row of the lint's probes found: whether any ray hit something, and for each light
+/// whether it lights some point hit (`N·L > 0`).
+struct Probe {
+    any_hit: bool,
+    lights_something: Vec<bool>,
+}
+
+impl Probe {
+    /// No probe yet, for `lights` lights.
+    fn nothing(lights: usize) -> Self {
+        Self {
+            any_hit: false,
+            lights_something: vec![false; lights],
+        }
+    }
+
+    /// What two sets of probes found together.
+    fn join(mut self, other: Self) -> Self {
+        self.any_hit |= other.any_hit;
+        for (lit, other_lit) in self.lights_something.iter_mut().zip(other.lights_something) {
+            *lit |= other_lit;
+        }
+        self
+    }
+}
+
+/// The probes of row `row` of the `rows` rows of the lint's grid.
+fn probe_row(scene: &Scene, row: u32, rows: u32) -> Probe {
+    let settings = &scene.settings;
+    let columns = settings.width.min(PROBE_GRID);
+    let mut probe = Probe::nothing(scene.lights.len());
+    for column in 0..columns {
+        // Spread the probes evenly over the image, each through a pixel centre.
+        let x = (u64::from(column) * u64::from(settings.width) / u64::from(columns)) as u32;
+        let y = (u64::from(row) * u64::from(settings.height) / u64::from(rows)) as u32;
+        let ray = scene
+            .camera
+            .pixel_center_ray(x, y, settings.width, settings.height);
+        let Some(hit) = scene.closest_hit(&ray, Interval::POSITIVE) else {
+            continue;
+        };
+        probe.any_hit = true;
+        let surface = render::surface_point(scene, &ray, &hit);
+        for (lit, light) in probe.lights_something.iter_mut().zip(&scene.lights) {
+            if let Some(incidence) = light.incidence(surface.point)
+                && surface.normal.dot(incidence.to_light) > 0.0
+            {
+                *lit = true;
+            }
+        }
+    }
+    probe
 }
 
 /// The warnings of one mesh file's data and the transform the scene gives it. `file` names
