@@ -177,13 +177,17 @@ pub fn render(
                 width: side.min(width - x0),
                 height: rows,
             };
-            render_tile(scene, &tile, &mut scratch, &mut stats, |x, y, color| {
-                let i = ((y - y0) * width + x) as usize;
+            let values = render_tile_values(scene, &tile, &mut scratch, &mut stats);
+            for (row, pixels) in values.chunks(tile.width as usize).enumerate() {
+                let i = (row as u32 * width + x0) as usize;
                 if keep_linear {
-                    linear[i] = crate::image::linear_f32(color);
+                    for (linear, &color) in linear[i..i + pixels.len()].iter_mut().zip(pixels) {
+                        *linear = crate::image::linear_f32(color);
+                    }
                 }
-                encoded[3 * i..3 * i + 3].copy_from_slice(&settings.encoding.encode_color(color));
-            });
+                let bytes = &mut encoded[3 * i..3 * (i + pixels.len())];
+                settings.encoding.encode_colors(pixels, bytes);
+            }
         }
         let done = rows_done.fetch_add(u64::from(rows), Ordering::Relaxed) + u64::from(rows);
         if let Some(progress) = control.progress {
@@ -309,6 +313,8 @@ pub struct TileScratch {
     hits: Vec<PrimaryHit>,
     /// The value of each primary ray.
     values: Vec<Color>,
+    /// The value of each pixel, where pixels take several rays.
+    pixels: Vec<Color>,
     /// The arrays of the packets.
     packets: Box<packet::Workspace>,
     /// The objects the tile's frustum may meet.
@@ -322,6 +328,7 @@ impl Default for TileScratch {
         Self {
             hits: Vec::new(),
             values: Vec::new(),
+            pixels: Vec::new(),
             packets: packet::Workspace::new(),
             visible: Candidates::Only(Vec::new()),
             blockers: Vec::new(),
@@ -344,12 +351,25 @@ pub fn render_tile(
     stats: &mut RenderStats,
     mut emit: impl FnMut(u32, u32, Color),
 ) {
+    let mut values = render_tile_values(scene, tile, scratch, stats).iter();
+    tile.for_each_pixel(|x, y| emit(x, y, *values.next().expect("a value for every pixel")));
+}
+
+/// [`render_tile`]'s values, pixel by pixel in rows (the tile's `width` to a row), each the
+/// mean of its pixel's rays.
+pub fn render_tile_values<'s>(
+    scene: &Scene,
+    tile: &Tile,
+    scratch: &'s mut TileScratch,
+    stats: &mut RenderStats,
+) -> &'s [Color] {
     let settings = &scene.settings;
     let samples = settings.samples.max(1);
     let frustum = tile.frustum(scene);
     let TileScratch {
         hits,
         values,
+        pixels,
         packets: workspace,
         visible,
         blockers,
@@ -389,19 +409,18 @@ pub fn render_tile(
             packet::shade(scene, hits, blockers, workspace, stats, values);
         }
     }
-    let mut values = values.iter();
-    let mut value = || *values.next().expect("a value for every primary ray");
-    tile.for_each_pixel(|x, y| {
-        if samples == 1 {
-            emit(x, y, value());
-        } else {
-            let mut sum = Color::ZERO;
-            for _ in 0..samples {
-                sum += value();
-            }
-            emit(x, y, sum / f64::from(samples));
+    if samples == 1 {
+        return values;
+    }
+    pixels.clear();
+    pixels.extend(values.chunks_exact(samples as usize).map(|rays| {
+        let mut sum = Color::ZERO;
+        for &value in rays {
+            sum += value;
         }
-    });
+        sum / f64::from(samples)
+    }));
+    pixels
 }
 
 /// Primary ray `sample` of pixel `(x, y)`: through the pixel's centre, then the pattern of
