@@ -8,7 +8,8 @@
 //! most tiles are left with one object to test, or none. A mesh is bounded by spheres
 //! around 64 patches of its surface rather than by one sphere around its box, so that the
 //! shadow rays of the ground beside a model skip it; the sphere around its box is tested
-//! first, as most tiles' volumes miss it and then the patches need no test.
+//! first, as most tiles' volumes miss it and then the patches need no test, and then a
+//! sphere around each eight neighbouring patches ([`PatchSpheres`]).
 //!
 //! The tests are conservative, with a margin far above rounding: they may keep an object
 //! that no ray meets, but never drop one that a ray meets. So the image is the same, bit for
@@ -44,6 +45,27 @@ impl BoundingSphere {
         Self { center, radius }
     }
 
+    /// The sphere about the middle of the spheres' box that holds each of them.
+    ///
+    /// Its radius is rounded up by a relative 1e-12, far above the rounding of the distances
+    /// it is made of, so that every sphere lies inside it as computed: whatever volume meets
+    /// one of them, as the culling tests compute it, meets this one too.
+    pub fn around_spheres(spheres: &[Self]) -> Self {
+        let aabb = spheres.iter().fold(Aabb::EMPTY, |aabb, sphere| {
+            let reach = Vec3::splat(sphere.radius);
+            aabb.including(sphere.center - reach)
+                .including(sphere.center + reach)
+        });
+        let center = midpoint(&aabb);
+        let radius = spheres.iter().fold(0.0, |radius: f64, sphere| {
+            radius.max((sphere.center - center).length() + sphere.radius)
+        });
+        Self {
+            center,
+            radius: radius * (1.0 + 1e-12),
+        }
+    }
+
     /// Spheres around runs of a mesh's triangles, at most `parts` of them: together they
     /// hold every triangle, and hug the surface far closer than one sphere around its box.
     /// The mesh keeps its triangles in BVH order, so each run is a compact patch.
@@ -67,6 +89,48 @@ impl BoundingSphere {
         {
             (0..triangles).step_by(run).map(sphere_of_run).collect()
         }
+    }
+}
+
+/// How culling bounds a mesh: a sphere around its box, spheres around patches of its surface
+/// ([`BoundingSphere::around_parts_of`]), and between the two a sphere around each
+/// [`PATCHES_PER_GROUP`] neighbouring patches ([`BoundingSphere::around_spheres`]).
+#[derive(Clone, Debug, PartialEq)]
+pub struct PatchSpheres {
+    whole: BoundingSphere,
+    groups: Vec<BoundingSphere>,
+    patches: Vec<BoundingSphere>,
+}
+
+/// Patches per group of [`PatchSpheres`]: a tile whose volume misses the mesh but meets the
+/// sphere around its box tests 8 groups and the patches of the groups it meets, instead of
+/// all 64 patches (the patch tests were 3 % of a bunny render's instructions).
+pub const PATCHES_PER_GROUP: usize = 8;
+
+impl PatchSpheres {
+    /// The spheres of `mesh`, with at most `patches` patches.
+    pub fn of(mesh: &Mesh, patches: usize) -> Self {
+        let patches = BoundingSphere::around_parts_of(mesh, patches);
+        Self {
+            whole: BoundingSphere::around(&mesh.bounds()),
+            groups: patches
+                .chunks(PATCHES_PER_GROUP)
+                .map(BoundingSphere::around_spheres)
+                .collect(),
+            patches,
+        }
+    }
+
+    /// Whether `may_meet` holds for some patch. A group's sphere holds its patches' spheres,
+    /// and the box's sphere holds the whole mesh, so a patch that `may_meet` keeps is never
+    /// behind a sphere that it drops: the answer is the one of testing every patch.
+    pub fn any_may_meet(&self, may_meet: impl Fn(&BoundingSphere) -> bool) -> bool {
+        may_meet(&self.whole)
+            && self
+                .groups
+                .iter()
+                .zip(self.patches.chunks(PATCHES_PER_GROUP))
+                .any(|(group, patches)| may_meet(group) && patches.iter().any(&may_meet))
     }
 }
 
@@ -251,6 +315,52 @@ mod tests {
         let (small, _) =
             Mesh::build(&icosphere(0), &transform, MeshShading::Flat, |_| 0, false).unwrap();
         assert_eq!(BoundingSphere::around_parts_of(&small, 64).len(), 20);
+    }
+
+    #[test]
+    fn the_groups_of_patches_keep_exactly_what_the_patches_keep() {
+        use crate::geometry::{MeshShading, Transform, mesh::icosphere};
+        let (mesh, _) = Mesh::build(
+            &icosphere(3),
+            &Transform::default(),
+            MeshShading::Flat,
+            |_| 0,
+            false,
+        )
+        .unwrap();
+        let spheres = PatchSpheres::of(&mesh, 64);
+        // 64 patches in 8 groups of 8, each group's sphere around its patches' spheres.
+        assert_eq!((spheres.patches.len(), spheres.groups.len()), (64, 8));
+        for (group, patches) in spheres.groups.iter().zip(spheres.patches.chunks(8)) {
+            for patch in patches {
+                assert!((patch.center - group.center).length() + patch.radius <= group.radius);
+            }
+        }
+        // Thin shadow capsules from points around the sphere of radius 1 towards lights on
+        // every side: the groups answer as all the patches do, both ways.
+        let (mut kept, mut beside) = (0, 0);
+        for i in 0..400 {
+            let a = f64::from(i) * 0.37;
+            let from = Vec3::new(1.3 * a.cos(), 0.9 * (1.7 * a).sin(), 1.2 * a.sin());
+            let light = Vec3::new(-4.0 * (0.3 * a).sin(), 3.0 * a.cos(), 4.0);
+            let seen = Aabb::EMPTY
+                .including(from)
+                .including(from + Vec3::splat(0.01));
+            let volume = ShadowVolume::towards(&seen, LightSource::At(light), 1e-6);
+            let every_patch = spheres.patches.iter().any(|patch| volume.may_meet(patch));
+            assert_eq!(
+                spheres.any_may_meet(|sphere| volume.may_meet(sphere)),
+                every_patch,
+                "capsule {i}"
+            );
+            match (every_patch, volume.may_meet(&spheres.whole)) {
+                (true, _) => kept += 1,
+                // Only the patches tell: the capsule passes through the box's sphere.
+                (false, true) => beside += 1,
+                (false, false) => {}
+            }
+        }
+        assert!(kept > 0 && beside > 0, "kept {kept}, beside {beside}");
     }
 
     #[test]

@@ -10,7 +10,7 @@ use std::sync::Arc;
 use crate::accel::Bvh;
 use crate::camera::Camera;
 use crate::color::{Color, Encoding};
-use crate::cull::{BoundingSphere, Frustum, ShadowVolume};
+use crate::cull::{BoundingSphere, Frustum, PatchSpheres, ShadowVolume};
 use crate::geometry::{Plane, Shape};
 use crate::light::Light;
 use crate::material::Material;
@@ -187,11 +187,8 @@ const MAX_CULLED_OBJECTS: usize = 64;
 enum CullBound {
     Sphere(BoundingSphere),
     /// A mesh: one sphere around its box, tested first (most tiles' volumes miss it), then
-    /// spheres around patches of its surface (see [`BoundingSphere::around_parts_of`]).
-    Spheres {
-        whole: BoundingSphere,
-        parts: Vec<BoundingSphere>,
-    },
+    /// spheres around groups of patches of its surface and around the patches.
+    Spheres(PatchSpheres),
     Plane(Plane),
 }
 
@@ -378,10 +375,7 @@ fn culling_bounds(objects: &[Object]) -> Vec<(u32, CullBound)> {
                     radius: sphere.radius,
                 }),
                 Shape::Plane(plane) => CullBound::Plane(plane.clone()),
-                Shape::Mesh(mesh) => CullBound::Spheres {
-                    whole: BoundingSphere::around(&mesh.bounds()),
-                    parts: BoundingSphere::around_parts_of(mesh, MESH_CULL_PARTS),
-                },
+                Shape::Mesh(mesh) => CullBound::Spheres(PatchSpheres::of(mesh, MESH_CULL_PARTS)),
             };
             (index as u32, bound)
         })
@@ -567,9 +561,7 @@ impl Scene {
     pub fn candidates_in_frustum_into(&self, frustum: &Frustum, out: &mut Candidates) {
         self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => frustum.may_meet(sphere),
-            CullBound::Spheres { whole, parts } => {
-                frustum.may_meet(whole) && parts.iter().any(|part| frustum.may_meet(part))
-            }
+            CullBound::Spheres(spheres) => spheres.any_may_meet(|sphere| frustum.may_meet(sphere)),
             CullBound::Plane(_) => true,
         });
     }
@@ -586,9 +578,7 @@ impl Scene {
     pub fn candidates_in_shadow_volume_into(&self, volume: &ShadowVolume, out: &mut Candidates) {
         self.candidates_into(out, |bound| match bound {
             CullBound::Sphere(sphere) => volume.may_meet(sphere),
-            CullBound::Spheres { whole, parts } => {
-                volume.may_meet(whole) && parts.iter().any(|part| volume.may_meet(part))
-            }
+            CullBound::Spheres(spheres) => spheres.any_may_meet(|sphere| volume.may_meet(sphere)),
             CullBound::Plane(plane) => volume.may_meet_plane(plane),
         });
     }
