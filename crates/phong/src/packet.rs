@@ -24,7 +24,7 @@
 //! value past a packet's length hold stale numbers: they are computed with the others and
 //! never read.
 
-use crate::accel::Entry;
+use crate::accel::{Entry, RayLanes};
 use crate::camera::Projection;
 use crate::color::Color;
 use crate::cull::{BoundingSphere, Frustum};
@@ -60,6 +60,11 @@ impl Lanes {
 
     fn set(&mut self, lane: usize, value: f64) {
         self.0[lane / WIDTH].as_mut_array()[lane % WIDTH] = value;
+    }
+
+    /// The lanes as one array.
+    fn as_array(&self) -> &[f64; PACKET] {
+        wide::bytemuck::cast_ref(&self.0)
     }
 }
 
@@ -97,6 +102,11 @@ impl Vectors {
 
     fn get(&self, lane: usize) -> Vec3 {
         Vec3::new(self.x.get(lane), self.y.get(lane), self.z.get(lane))
+    }
+
+    /// The coordinates as arrays, as [`RayLanes`] takes them.
+    fn arrays(&self) -> [&[f64; PACKET]; 3] {
+        [self.x.as_array(), self.y.as_array(), self.z.as_array()]
     }
 
     fn set(&mut self, lane: usize, v: Vec3) {
@@ -207,7 +217,7 @@ impl Workspace {
                 spec: Lanes::ZERO,
                 diffuse: Vectors::ZERO,
                 specular: Vectors::ZERO,
-                shadow_rays: [Ray::new(Vec3::ZERO, Vec3::Z); PACKET],
+                shadow_origin: Vectors::ZERO,
                 shadow_intervals: [Interval::new(0.0, 0.0); PACKET],
                 blockers: Vec::new(),
             },
@@ -580,16 +590,18 @@ fn meet<S>(
 /// or one at a time when they do not all go the same way along each axis.
 fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
     let lanes = rays.lanes();
-    let lane_rays: [Ray; PACKET] =
-        std::array::from_fn(|i| Ray::new(rays.origin.get(i), rays.direction.get(i)));
+    let lane_rays = RayLanes {
+        origin: rays.origin.arrays(),
+        direction: rays.direction.arrays(),
+    };
     let intervals: [Interval; PACKET] = std::array::from_fn(|i| Interval::new(0.0, rays.t.get(i)));
     let mut hits = [None; PACKET];
-    let together = mesh.intersect_bundle(entry, &lane_rays[lanes.clone()], &intervals, &mut hits);
+    let together = mesh.intersect_lanes(entry, &lane_rays, lanes.len(), &intervals, &mut hits);
     for i in lanes {
         let hit = if together {
             hits[i]
         } else {
-            mesh.intersect_from(entry, &lane_rays[i], intervals[i])
+            mesh.intersect_from(entry, &lane_rays.ray(i), intervals[i])
         };
         if let Some((triangle, hit)) = hit {
             rays.t.set(i, hit.t);
@@ -781,9 +793,9 @@ struct LightLanes {
     /// `f·c·Il·kd·max(N·L, 0)` and `f·c·Il·ks·spec`, saturated.
     diffuse: Vectors,
     specular: Vectors,
-    /// The shadow rays: each lane's ray and interval, for the meshes, which test them
-    /// together.
-    shadow_rays: [Ray; PACKET],
+    /// The shadow rays, for the meshes, which test them together: each lane's origin (its
+    /// direction is `to_light`) and interval.
+    shadow_origin: Vectors,
     shadow_intervals: [Interval; PACKET],
     /// The light's candidate blockers that may block some lit lane.
     blockers: Vec<u32>,
@@ -1591,12 +1603,9 @@ impl Surfaces {
                 continue;
             }
             let still_open = (lanes.lit.0[c] & ahead).to_bitmask() & lit;
-            for k in 0..WIDTH {
-                if still_open & (1 << k) != 0 {
-                    let lane = c * WIDTH + k;
-                    lanes.shadow_rays[lane] = Ray::new(lane_of(origin, k), lane_of(l, k));
-                    lanes.shadow_intervals[lane] = Interval::new(0.0, t_max.as_array()[k]);
-                }
+            lanes.shadow_origin.set_chunk(c, origin);
+            for (k, &t_max) in t_max.as_array().iter().enumerate() {
+                lanes.shadow_intervals[c * WIDTH + k] = Interval::new(0.0, t_max);
             }
             open |= u64::from(still_open) << (c * WIDTH);
         }
@@ -1633,27 +1642,24 @@ impl Surfaces {
 /// The lanes among `open` (bits) whose shadow ray meets `mesh`: all their rays at once, or
 /// one by one when they go different ways.
 fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
-    let mut which: ArrayVec<usize, PACKET> = ArrayVec::new();
-    let mut rays: ArrayVec<Ray, PACKET> = ArrayVec::new();
-    let mut intervals: ArrayVec<Interval, PACKET> = ArrayVec::new();
-    let mut each = open;
-    while each != 0 {
-        let lane = each.trailing_zeros() as usize;
-        each &= each - 1;
-        which.push(lane);
-        rays.push(lanes.shadow_rays[lane]);
-        intervals.push(lanes.shadow_intervals[lane]);
-    }
-    let met = mesh.occludes_bundle(&rays, &intervals).unwrap_or_else(|| {
-        (0..rays.len())
-            .filter(|&j| mesh.occludes(&rays[j], intervals[j]))
-            .fold(0, |bits, j| bits | 1 << j)
-    });
-    which
-        .iter()
-        .enumerate()
-        .filter(|&(j, _)| met & (1 << j) != 0)
-        .fold(0, |bits, (_, &lane)| bits | 1 << lane)
+    let rays = RayLanes {
+        origin: lanes.shadow_origin.arrays(),
+        direction: lanes.to_light.arrays(),
+    };
+    let intervals = &lanes.shadow_intervals;
+    mesh.occludes_lanes(&rays, intervals, open)
+        .unwrap_or_else(|| {
+            let mut blocked = 0;
+            let mut each = open;
+            while each != 0 {
+                let k = each.trailing_zeros() as usize;
+                each &= each - 1;
+                if mesh.occludes(&rays.ray(k), intervals[k]) {
+                    blocked |= 1 << k;
+                }
+            }
+            blocked
+        })
 }
 
 /// The SIMD mask of the lanes whose bits are set in `bits`.

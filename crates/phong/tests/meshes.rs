@@ -159,6 +159,46 @@ fn a_tile_of_camera_rays_walks_together() {
     );
 }
 
+/// A packet's shadow rays are tested where the packet keeps them, only those of a mask: the
+/// other lanes may hold anything (here rays going the other way, and NaN), and are neither
+/// looked at nor answered.
+#[test]
+fn only_the_lanes_of_the_mask_are_tested() {
+    use phong::accel::{BUNDLE, RayArrays};
+    let mesh = build(&icosphere(3));
+    let origin = Vec3::new(0.3, 0.4, 4.0);
+    let mask = 0x00F0_FF0F_3C00_81FFu64;
+    let rays: Vec<Ray> = (0..64)
+        .map(|i| {
+            let (x, y) = (f64::from(i % 8), f64::from(i / 8));
+            let direction = Vec3::new(-0.12 + 0.01 * x, -0.14 + 0.01 * y, -1.0).normalize();
+            match (mask >> i & 1 == 1, i % 3) {
+                (true, _) => Ray::new(origin, direction),
+                (false, 0) => Ray::new(origin, -direction),
+                (false, _) => Ray {
+                    origin: Vec3::NAN,
+                    direction: Vec3::NAN,
+                },
+            }
+        })
+        .collect();
+    let arrays = RayArrays::of(&rays);
+    for (end, expected) in [(3.0, 0), (10.0, mask)] {
+        let intervals = [Interval::new(0.0, end); BUNDLE];
+        assert_eq!(
+            mesh.occludes_lanes(&arrays.lanes(), &intervals, mask),
+            Some(expected)
+        );
+    }
+    // Two lanes of the mask going opposite ways: one by one instead.
+    let mut mixed = rays.clone();
+    mixed[3] = Ray::new(origin, -rays[3].direction);
+    let intervals = [Interval::POSITIVE; BUNDLE];
+    let mixed = RayArrays::of(&mixed);
+    assert_eq!(mesh.occludes_lanes(&mixed.lanes(), &intervals, mask), None);
+    assert_eq!(mesh.occludes_lanes(&mixed.lanes(), &intervals, 0), None);
+}
+
 /// Where the builder cannot split the triangles (they share the centre of their boxes), a
 /// leaf holds more than four, and is tested four at a time. A tile's rays still find what
 /// each finds alone: the first of the copies that tie, the flipped copy where only it is,

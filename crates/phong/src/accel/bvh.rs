@@ -20,7 +20,7 @@ use arrayvec::ArrayVec;
 use glam::{Vec3A, Vec4};
 use wide::f32x8;
 
-use crate::math::{Aabb, Interval, Ray};
+use crate::math::{Aabb, Interval, Ray, Vec3};
 
 /// Primitives per leaf the builder aims for; larger leaves are made only when no split
 /// separates the primitives.
@@ -188,11 +188,6 @@ struct BvhRay {
 
 impl BvhRay {
     fn new(ray: &Ray) -> Self {
-        // 1 + 2γ(3) for f32: covers the rounding of the three operations of each slab. It
-        // multiplies the reciprocal once per ray instead of each far distance: the far
-        // distance then takes the same four roundings as `(high − o)·(1/d)·W`, with the
-        // same bound.
-        const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5;
         let inverse = ray.direction.recip();
         let inverse_f32 = inverse.as_vec3();
         Self {
@@ -230,6 +225,12 @@ impl BvhRay {
     }
 }
 
+/// 1 + 2γ(3) for `f32`, by which a ray's far slab distances are widened: it covers the
+/// rounding of the three operations of each slab. It multiplies the reciprocal once per ray
+/// instead of each far distance: the far distance then takes the same four roundings as
+/// `(high − o)·(1/d)·W`, with the same bound.
+const WIDEN: f32 = 1.0 + 2.0 * 3.0 * f32::EPSILON * 0.5;
+
 /// The most rays in a [`BundleRays`].
 pub const BUNDLE: usize = 64;
 
@@ -248,6 +249,63 @@ pub struct BundleRays {
 /// Rays per SIMD value of a bundle's box tests: eight `f32` lanes, one AVX register.
 const GROUP: usize = 8;
 
+/// Up to [`BUNDLE`] rays, coordinate by coordinate, as ray packets keep them: ray `k` starts
+/// at `(origin[0][k], origin[1][k], origin[2][k])` and goes along `direction[·][k]`.
+#[derive(Clone, Copy, Debug)]
+pub struct RayLanes<'a> {
+    /// The origins' `x`, `y` and `z`.
+    pub origin: [&'a [f64; BUNDLE]; 3],
+    /// The directions' `x`, `y` and `z`.
+    pub direction: [&'a [f64; BUNDLE]; 3],
+}
+
+impl RayLanes<'_> {
+    /// Ray `k`.
+    #[inline(always)]
+    pub fn ray(&self, k: usize) -> Ray {
+        let [ox, oy, oz] = self.origin;
+        let [dx, dy, dz] = self.direction;
+        Ray::new(
+            Vec3::new(ox[k], oy[k], oz[k]),
+            Vec3::new(dx[k], dy[k], dz[k]),
+        )
+    }
+}
+
+/// A slice of rays copied into [`RayLanes`]' layout.
+#[derive(Clone, Debug)]
+pub struct RayArrays {
+    origin: [[f64; BUNDLE]; 3],
+    direction: [[f64; BUNDLE]; 3],
+}
+
+impl RayArrays {
+    /// The first [`BUNDLE`] of `rays` (lanes past them are zero).
+    pub fn of(rays: &[Ray]) -> Self {
+        let mut arrays = Self {
+            origin: [[0.0; BUNDLE]; 3],
+            direction: [[0.0; BUNDLE]; 3],
+        };
+        for (k, ray) in rays.iter().take(BUNDLE).enumerate() {
+            for axis in 0..3 {
+                arrays.origin[axis][k] = ray.origin[axis];
+                arrays.direction[axis][k] = ray.direction[axis];
+            }
+        }
+        arrays
+    }
+
+    /// The rays as lanes.
+    pub fn lanes(&self) -> RayLanes<'_> {
+        let [ox, oy, oz] = &self.origin;
+        let [dx, dy, dz] = &self.direction;
+        RayLanes {
+            origin: [ox, oy, oz],
+            direction: [dx, dy, dz],
+        }
+    }
+}
+
 /// Eight rays' [`BvhRay`]s, coordinate by coordinate.
 #[derive(Clone, Copy, Debug, Default)]
 struct RayGroup {
@@ -260,33 +318,56 @@ impl BundleRays {
     /// The bundle of `rays` (at most [`BUNDLE`]; the rest are left out), or `None` when two
     /// of them go opposite ways along an axis.
     pub fn new(rays: &[Ray]) -> Option<Self> {
-        let rays = &rays[..rays.len().min(BUNDLE)];
-        let first = BvhRay::new(rays.first()?);
-        let mut bundle = Self {
-            len: rays.len(),
-            groups: [RayGroup::default(); BUNDLE / GROUP],
-            negative: first.negative,
-            direction: rays[0].direction.as_vec3().extend(0.0),
-        };
-        for (group, eight) in bundle.groups.iter_mut().zip(rays.chunks(GROUP)) {
-            // Unused lanes repeat the group's first ray; their answers are never read.
-            let lane_rays: [BvhRay; GROUP] =
-                std::array::from_fn(|k| BvhRay::new(eight.get(k).unwrap_or(&eight[0])));
-            if lane_rays.iter().any(|ray| ray.negative != bundle.negative) {
-                return None;
+        let len = rays.len().min(BUNDLE);
+        Self::from_lanes(&RayArrays::of(rays).lanes(), first_bits(len))
+    }
+
+    /// The bundle of the rays of `rays` whose bits are set in `lanes` (bit `k`: ray `k`), or
+    /// `None` when none is, or when two of them go opposite ways along an axis. The other
+    /// lanes keep their place, and are never asked about.
+    pub fn from_lanes(rays: &RayLanes, lanes: u64) -> Option<Self> {
+        if lanes == 0 {
+            return None;
+        }
+        let first = rays.ray(lanes.trailing_zeros() as usize);
+        let negative = BvhRay::new(&first).negative;
+        let mut same_way = true;
+        let mut groups = [RayGroup::default(); BUNDLE / GROUP];
+        for (g, group) in groups.iter_mut().enumerate() {
+            let in_group = (lanes >> (GROUP * g)) & 0xFF;
+            if in_group == 0 {
+                continue;
             }
-            let lanes = |field: fn(&BvhRay) -> [f32; 3]| -> [f32x8; 3] {
-                std::array::from_fn(|axis| {
-                    f32x8::from_array(lane_rays.map(|ray| field(&ray)[axis]))
-                })
-            };
+            let lanes_here = GROUP * g..GROUP * g + GROUP;
+            let mut fields = [[[0.0f32; GROUP]; 3]; 3];
+            for axis in 0..3 {
+                let origin = &rays.origin[axis][lanes_here.clone()];
+                let direction = &rays.direction[axis][lanes_here.clone()];
+                let mut below_zero = 0u64;
+                for k in 0..GROUP {
+                    // As `BvhRay::new`: the `f64` reciprocal, then rounded to `f32`.
+                    let inverse = direction[k].recip();
+                    fields[0][axis][k] = origin[k] as f32;
+                    fields[1][axis][k] = inverse as f32;
+                    fields[2][axis][k] = inverse as f32 * WIDEN;
+                    below_zero |= u64::from(inverse < 0.0) << k;
+                }
+                let expected = if negative[axis] { in_group } else { 0 };
+                same_way &= below_zero & in_group == expected;
+            }
+            let lanes_of = |field: usize| fields[field].map(f32x8::from_array);
             *group = RayGroup {
-                origin: lanes(|ray| ray.origin),
-                inverse_direction: lanes(|ray| ray.inverse_direction),
-                widened_inverse: lanes(|ray| ray.widened_inverse),
+                origin: lanes_of(0),
+                inverse_direction: lanes_of(1),
+                widened_inverse: lanes_of(2),
             };
         }
-        Some(bundle)
+        same_way.then(|| Self {
+            len: (BUNDLE - lanes.leading_zeros() as usize),
+            groups,
+            negative,
+            direction: first.direction.as_vec3().extend(0.0),
+        })
     }
 
     /// For each of the node's four children, the rays among `mask` whose box tests pass
@@ -843,18 +924,34 @@ impl Bvh {
     ///
     /// `intersect(i, rays, intervals)` tests primitive `i` for the rays whose bit is set in
     /// `rays` (bit `k`: ray `k`, within `intervals[k]`) and gives the bits of those it meets.
-    pub fn any_hits<F>(&self, rays: &BundleRays, intervals: &[Interval], mut intersect: F) -> u64
+    pub fn any_hits<F>(&self, rays: &BundleRays, intervals: &[Interval], intersect: F) -> u64
     where
         F: FnMut(usize, u64, &[Interval; BUNDLE]) -> u64,
     {
         let len = rays.len.min(intervals.len());
-        if self.nodes.is_empty() || len == 0 {
-            return 0;
-        }
         let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
         ranges[..len].copy_from_slice(&intervals[..len]);
-        let (t_min, t_max) = bounds_in_lanes(&intervals[..len], up);
-        let all = first_bits(len);
+        self.any_hits_among(rays, &ranges, first_bits(len), intersect)
+    }
+
+    /// [`Bvh::any_hits`] for the rays of `lanes` only (bit `k`: ray `k`, within
+    /// `intervals[k]`): the bundle's other lanes are not asked about, and their bits in the
+    /// answer are 0.
+    pub fn any_hits_among<F>(
+        &self,
+        rays: &BundleRays,
+        intervals: &[Interval; BUNDLE],
+        lanes: u64,
+        mut intersect: F,
+    ) -> u64
+    where
+        F: FnMut(usize, u64, &[Interval; BUNDLE]) -> u64,
+    {
+        let all = lanes & first_bits(rays.len);
+        if self.nodes.is_empty() || all == 0 {
+            return 0;
+        }
+        let (t_min, t_max) = bounds_in_lanes(intervals, up);
         let mut blocked = 0u64;
         // A node and the rays that go there.
         let mut stack: Stack<(u32, u64), 48> = Stack::new();
@@ -875,7 +972,7 @@ impl Bvh {
                 for primitive in first..first + node.count[slot] as usize {
                     let looking = rays_met & !blocked;
                     if looking != 0 {
-                        blocked |= intersect(primitive, looking, &ranges) & looking;
+                        blocked |= intersect(primitive, looking, intervals) & looking;
                     }
                 }
             }

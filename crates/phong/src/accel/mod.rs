@@ -10,5 +10,6 @@ mod bvh;
 
 pub(crate) use bvh::Bounds32;
 pub use bvh::{
-    BUNDLE, BundleRays, Bvh, ClosestSoFar, Entry, QUAD, closest_hit_brute_force, quads_of,
+    BUNDLE, BundleRays, Bvh, ClosestSoFar, Entry, QUAD, RayArrays, RayLanes,
+    closest_hit_brute_force, quads_of,
 };

@@ -2,7 +2,7 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD, quads_of};
+use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD, RayArrays, RayLanes, quads_of};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
@@ -338,8 +338,23 @@ impl Mesh {
         intervals: &[Interval],
         hits: &mut [Option<(usize, TriangleHit)>],
     ) -> bool {
-        let len = rays.len().min(BUNDLE).min(intervals.len()).min(hits.len());
-        let Some(bundle) = BundleRays::new(&rays[..len]) else {
+        let len = rays.len().min(BUNDLE);
+        self.intersect_lanes(entry, &RayArrays::of(rays).lanes(), len, intervals, hits)
+    }
+
+    /// [`Mesh::intersect_bundle`] for rays `0..len` of `rays`, where a ray packet keeps
+    /// them.
+    pub fn intersect_lanes(
+        &self,
+        entry: Entry,
+        rays: &RayLanes,
+        len: usize,
+        intervals: &[Interval],
+        hits: &mut [Option<(usize, TriangleHit)>],
+    ) -> bool {
+        let len = len.min(BUNDLE).min(intervals.len()).min(hits.len());
+        let lanes = 1u64.checked_shl(len as u32).map_or(u64::MAX, |bit| bit - 1);
+        let Some(bundle) = BundleRays::from_lanes(rays, lanes) else {
             return false;
         };
         // Each ray prepared for the triangle tests when a leaf first needs it.
@@ -361,7 +376,8 @@ impl Mesh {
                     if four.len() == 1 {
                         let [p0, p1, p2] = self.corners(first);
                         for k in bits(rays_met) {
-                            let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
+                            let ray =
+                                sheared[k].get_or_insert_with(|| ShearedRay::new(&rays.ray(k)));
                             let interval = so_far[k].interval_for(first);
                             if let Some(hit) = intersect_triangle(ray, p0, p1, p2, interval) {
                                 so_far[k].take(first, hit.t);
@@ -374,7 +390,7 @@ impl Mesh {
                     let corners = self.corners_in_lanes(&four);
                     let lanes = (1u32 << four.len()) - 1;
                     for k in bits(rays_met) {
-                        let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays[k]));
+                        let ray = sheared[k].get_or_insert_with(|| ShearedRay::new(&rays.ray(k)));
                         let met = ray.meet_four(&corners, lanes);
                         for i in bits(u64::from(met.met)) {
                             let triangle = first + i;
@@ -441,18 +457,37 @@ impl Mesh {
     /// ways along an axis; the caller then tests them one by one.
     pub fn occludes_bundle(&self, rays: &[Ray], intervals: &[Interval]) -> Option<u64> {
         let len = rays.len().min(BUNDLE).min(intervals.len());
-        let bundle = BundleRays::new(&rays[..len])?;
-        let mut quads = Quads::of(&rays[..len]);
-        Some(self.bvh.any_hits(&bundle, intervals, |t, rays, ranges| {
-            // One triangle's corners, fetched once for all the quads that reach it.
-            let corners = self.corners(t);
-            quads_of(rays).fold(0, |hits, (q, lanes)| {
-                let range = ranges[QUAD * q..QUAD * q + QUAD]
-                    .try_into()
-                    .expect("a quad of intervals");
-                hits | u64::from(quads.get(q).meets(lanes, corners, range)) << (QUAD * q)
-            })
-        }))
+        let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
+        ranges[..len].copy_from_slice(&intervals[..len]);
+        let lanes = 1u64.checked_shl(len as u32).map_or(u64::MAX, |bit| bit - 1);
+        self.occludes_lanes(&RayArrays::of(rays).lanes(), &ranges, lanes)
+    }
+
+    /// [`Mesh::occludes_bundle`] for the rays of `lanes` (bit `k`: ray `k` of `rays`, within
+    /// `intervals[k]`), where a ray packet keeps them: the other lanes are not looked at, and
+    /// their bits in the answer are 0. `None` when two of the rays go opposite ways along an
+    /// axis (or `lanes` is empty).
+    pub fn occludes_lanes(
+        &self,
+        rays: &RayLanes,
+        intervals: &[Interval; BUNDLE],
+        lanes: u64,
+    ) -> Option<u64> {
+        let bundle = BundleRays::from_lanes(rays, lanes)?;
+        let mut quads = Quads::of(rays, lanes);
+        Some(
+            self.bvh
+                .any_hits_among(&bundle, intervals, lanes, |t, rays, ranges| {
+                    // One triangle's corners, fetched once for all the quads that reach it.
+                    let corners = self.corners(t);
+                    quads_of(rays).fold(0, |hits, (q, lanes)| {
+                        let range = ranges[QUAD * q..QUAD * q + QUAD]
+                            .try_into()
+                            .expect("a quad of intervals");
+                        hits | u64::from(quads.get(q).meets(lanes, corners, range)) << (QUAD * q)
+                    })
+                }),
+        )
     }
 
     /// The closest hit found by testing every triangle: the twin of [`Mesh::intersect`] for
@@ -628,24 +663,34 @@ impl Mesh {
 /// (The closest-hit walk tests its rays one by one: there, quads were slower on the dragon,
 /// whose leaves most rays reach alone, for the weights of each lane's hit.)
 struct Quads<'a> {
-    rays: &'a [Ray],
+    rays: &'a RayLanes<'a>,
+    lanes: u64,
     prepared: [Option<ShearedQuad>; BUNDLE / QUAD],
 }
 
 impl<'a> Quads<'a> {
-    fn of(rays: &'a [Ray]) -> Self {
+    /// The quads of the rays of `lanes` (bits) among `rays`.
+    fn of(rays: &'a RayLanes<'a>, lanes: u64) -> Self {
         Self {
             rays,
+            lanes,
             prepared: [None; BUNDLE / QUAD],
         }
     }
 
-    /// Quad `q`: rays `4q..4q + 4` (those of them there are).
+    /// Quad `q`: rays `4q..4q + 4`, a lane outside `lanes` taking the quad's first ray
+    /// inside them (its answer is never read).
     #[inline(always)]
     fn get(&mut self, q: usize) -> &ShearedQuad {
-        let rays = self.rays;
+        let (rays, lanes) = (self.rays, self.lanes);
         self.prepared[q].get_or_insert_with(|| {
-            ShearedQuad::new(&rays[QUAD * q..(QUAD * q + QUAD).min(rays.len())])
+            let in_quad = (lanes >> (QUAD * q)) & 0xF;
+            let first = QUAD * q + in_quad.trailing_zeros() as usize;
+            let four: [Ray; QUAD] = std::array::from_fn(|k| {
+                let lane = QUAD * q + k;
+                rays.ray(if in_quad & (1 << k) != 0 { lane } else { first })
+            });
+            ShearedQuad::new(&four)
         })
     }
 }
