@@ -398,6 +398,19 @@ fn for_each_packet(scene: &Scene, tile: &Tile, mut trace: impl FnMut(&Lanes, &La
     let samples = scene.settings.samples.max(1);
     let mut image_x = Lanes::ZERO;
     let mut image_y = Lanes::ZERO;
+    // A whole tile of one ray per pixel: its centres four at a time, the same sums
+    // (`x + 0.5` and `y + 0.5` are exact, in whichever order they are added).
+    if samples == 1 && tile.width as usize == 2 * WIDTH && tile.height as usize == PACKET / 8 {
+        let steps = f64x4::from([0.0, 1.0, 2.0, 3.0]);
+        for c in 0..CHUNKS {
+            let x = f64::from(tile.x0) + (WIDTH * (c % 2)) as f64 + 0.5;
+            let y = f64::from(tile.y0) + (c / 2) as f64 + 0.5;
+            image_x.0[c] = f64x4::splat(x) + steps;
+            image_y.0[c] = f64x4::splat(y);
+        }
+        trace(&image_x, &image_y, PACKET);
+        return;
+    }
     let mut filled = 0;
     for y in tile.y0..tile.y0 + tile.height {
         for x in tile.x0..tile.x0 + tile.width {
