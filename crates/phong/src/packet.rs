@@ -1675,9 +1675,25 @@ fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
         })
 }
 
-/// The SIMD mask of the lanes whose bits are set in `bits`.
+/// The SIMD mask of the lanes whose bits are set in `bits` (of the lowest four).
 fn mask_of(bits: u32) -> f64x4 {
-    one_by_one(bits, |_| true)
+    /// Every mask of four lanes, by its bits: one load instead of a loop.
+    const MASKS: [[u64; WIDTH]; 16] = {
+        let mut masks = [[0; WIDTH]; 16];
+        let mut bits = 0;
+        while bits < 16 {
+            let mut k = 0;
+            while k < WIDTH {
+                if bits & (1 << k) != 0 {
+                    masks[bits][k] = u64::MAX;
+                }
+                k += 1;
+            }
+            bits += 1;
+        }
+        masks
+    };
+    wide::bytemuck::cast(MASKS[(bits & 0xF) as usize])
 }
 
 /// The distinct values among four lanes' `values`, in order of their first lane, each with
