@@ -6,8 +6,10 @@
 //! rays: from every primary hit towards every light (with the renderer's offset), occlusion
 //! only. Each kind is traced twice: one ray at a time (`Scene::closest_hit`,
 //! `Scene::occluded`), and in bundles of an 8 × 8 tile's rays, which walk a mesh's BVH
-//! together as the renderer's do (`Mesh::intersect_bundle`, `Mesh::occludes_bundle`; other
-//! shapes ray by ray). All are traced on a rayon pool, each timed on its own; the best of `K`
+//! together as the renderer's do (`Mesh::intersect_lanes`, `Mesh::occludes_lanes`; other
+//! shapes ray by ray). Each bundle's rays are copied into lanes (`RayArrays`), as the
+//! renderer's packets hold them, inside the timed loop, as the Embree caster fills its
+//! packets inside its own. All are traced on a rayon pool, each timed on its own; the best of `K`
 //! repeats is printed, with the BVH's size.
 //!
 //! `--export DIR` also writes the scene's triangles and planes and both kinds of rays to
@@ -16,7 +18,8 @@
 
 use std::time::Instant;
 
-use phong::accel::Entry;
+use arrayvec::ArrayVec;
+use phong::accel::{BUNDLE, Entry, RayArrays};
 use phong::geometry::Shape;
 use phong::io::scene_file::load_scene;
 use phong::math::{Interval, Ray};
@@ -286,12 +289,21 @@ fn write_rays(
 
 /// How many of `rays` (one tile's) meet something, meshes walked by the whole bundle.
 fn closest_in_bundles(scene: &Scene, rays: &[Ray]) -> usize {
-    let mut intervals = vec![Interval::POSITIVE; rays.len()];
-    let mut hits = vec![None; rays.len()];
+    // The rays in lanes, as the renderer's packets hold them.
+    let lanes = RayArrays::of(rays);
+    let mut intervals = [Interval::POSITIVE; BUNDLE];
+    let intervals = &mut intervals[..rays.len().min(BUNDLE)];
+    let mut hits = [None; BUNDLE];
     for object in &scene.objects {
         match &object.shape {
             Shape::Mesh(mesh)
-                if mesh.intersect_bundle(Entry::ROOT, rays, &intervals, &mut hits) =>
+                if mesh.intersect_lanes(
+                    Entry::ROOT,
+                    &lanes.lanes(),
+                    rays.len(),
+                    intervals,
+                    &mut hits,
+                ) =>
             {
                 for (interval, hit) in intervals.iter_mut().zip(&hits) {
                     if let Some((_, hit)) = hit {
@@ -317,15 +329,21 @@ fn closest_in_bundles(scene: &Scene, rays: &[Ray]) -> usize {
 /// How many of the shadow rays `bundle` (one tile's, towards one light) are blocked, meshes
 /// tested by the whole bundle.
 fn blocked_in_bundle(scene: &Scene, bundle: &[(Ray, f64)]) -> usize {
-    let rays: Vec<Ray> = bundle.iter().map(|(ray, _)| *ray).collect();
-    let intervals: Vec<Interval> = bundle
-        .iter()
-        .map(|&(_, t_max)| Interval::new(0.0, t_max))
-        .collect();
+    let bundle = &bundle[..bundle.len().min(BUNDLE)];
+    let rays: ArrayVec<Ray, BUNDLE> = bundle.iter().map(|(ray, _)| *ray).collect();
+    // The rays in lanes, as the renderer's packets hold them.
+    let lanes = RayArrays::of(&rays);
+    let mut intervals = [Interval::new(0.0, 0.0); BUNDLE];
+    for (interval, &(_, t_max)) in intervals.iter_mut().zip(bundle) {
+        *interval = Interval::new(0.0, t_max);
+    }
+    let all = u64::MAX
+        .checked_shr((BUNDLE - rays.len()) as u32)
+        .unwrap_or(0);
     let mut blocked = 0u64;
     for object in &scene.objects {
         let met = match &object.shape {
-            Shape::Mesh(mesh) => mesh.occludes_bundle(&rays, &intervals),
+            Shape::Mesh(mesh) => mesh.occludes_lanes(&lanes.lanes(), &intervals, all),
             _ => None,
         };
         blocked |= met.unwrap_or_else(|| {

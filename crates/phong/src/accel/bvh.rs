@@ -286,11 +286,11 @@ impl RayArrays {
             origin: [[0.0; BUNDLE]; 3],
             direction: [[0.0; BUNDLE]; 3],
         };
+        let [ox, oy, oz] = &mut arrays.origin;
+        let [dx, dy, dz] = &mut arrays.direction;
         for (k, ray) in rays.iter().take(BUNDLE).enumerate() {
-            for axis in 0..3 {
-                arrays.origin[axis][k] = ray.origin[axis];
-                arrays.direction[axis][k] = ray.direction[axis];
-            }
+            (ox[k], oy[k], oz[k]) = (ray.origin.x, ray.origin.y, ray.origin.z);
+            (dx[k], dy[k], dz[k]) = (ray.direction.x, ray.direction.y, ray.direction.z);
         }
         arrays
     }
