@@ -13,7 +13,7 @@
 //! being ray `i` ([`trace_lanes`], [`shade_lanes`]); other tiles list their hits and fill the
 //! lanes from the list ([`trace_primary`], [`shade`]). A mesh is met by all the packet's
 //! rays at once, primary and then shadow rays, walking its BVH together
-//! ([`Mesh::intersect_bundle`], [`Mesh::occludes_bundle`]). What does not fit lanes stays
+//! ([`Mesh::intersect_lanes`], [`Mesh::occludes_lanes`]). What does not fit lanes stays
 //! scalar, lane by lane, with the one-ray code: powers, spot cones, Blinn-Phong's
 //! halfway vector, the triangle tests, Gouraud shading (lit at the corners), mirrors.
 //!
@@ -599,7 +599,7 @@ fn meet<S>(
     }
 }
 
-/// A mesh: all the rays walking its BVH together from `entry` ([`Mesh::intersect_bundle`]),
+/// A mesh: all the rays walking its BVH together from `entry` ([`Mesh::intersect_lanes`]),
 /// or one at a time when they do not all go the same way along each axis.
 fn meet_mesh(mesh: &Mesh, entry: Entry, object: u32, rays: &mut RayPacket) {
     let lanes = rays.lanes();
@@ -1494,7 +1494,7 @@ impl Surfaces {
     /// Casts a shadow ray from each lit lane towards `light`, testing `candidates`, and
     /// leaves the lanes it blocks unlit: `render::is_blocked_among` in lanes. Spheres and
     /// planes are tested in lanes, each mesh against all the rays at once
-    /// ([`Mesh::occludes_bundle`], or one by one when they go different ways), and a
+    /// ([`Mesh::occludes_lanes`], or one by one when they go different ways), and a
     /// scene-wide search one ray at a time.
     fn shadows(
         &self,
