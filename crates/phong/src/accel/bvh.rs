@@ -536,7 +536,7 @@ fn bounds_in_lanes(
 }
 
 /// The mask of the first `len` rays of a bundle (`len ≤ 64`).
-fn first_bits(len: usize) -> u64 {
+pub(crate) fn first_bits(len: usize) -> u64 {
     if len >= BUNDLE {
         u64::MAX
     } else {

@@ -8,8 +8,8 @@
 
 mod bvh;
 
-pub(crate) use bvh::Bounds32;
 pub use bvh::{
     BUNDLE, BundleRays, Bvh, ClosestSoFar, Entry, QUAD, RayArrays, RayLanes,
     closest_hit_brute_force, quads_of,
 };
+pub(crate) use bvh::{Bounds32, first_bits};

@@ -2,7 +2,9 @@
 //! in the order of their BVH, and what shading needs at a hit (normals, texture coordinates,
 //! vertex colours, the material of each triangle).
 
-use crate::accel::{BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD, RayArrays, RayLanes, quads_of};
+use crate::accel::{
+    BUNDLE, Bounds32, BundleRays, Bvh, Entry, QUAD, RayArrays, RayLanes, first_bits, quads_of,
+};
 use crate::color::Color;
 use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
@@ -353,8 +355,7 @@ impl Mesh {
         hits: &mut [Option<(usize, TriangleHit)>],
     ) -> bool {
         let len = len.min(BUNDLE).min(intervals.len()).min(hits.len());
-        let lanes = 1u64.checked_shl(len as u32).map_or(u64::MAX, |bit| bit - 1);
-        let Some(bundle) = BundleRays::from_lanes(rays, lanes) else {
+        let Some(bundle) = BundleRays::from_lanes(rays, first_bits(len)) else {
             return false;
         };
         // Each ray prepared for the triangle tests when a leaf first needs it.
@@ -459,8 +460,7 @@ impl Mesh {
         let len = rays.len().min(BUNDLE).min(intervals.len());
         let mut ranges = [Interval::new(0.0, 0.0); BUNDLE];
         ranges[..len].copy_from_slice(&intervals[..len]);
-        let lanes = 1u64.checked_shl(len as u32).map_or(u64::MAX, |bit| bit - 1);
-        self.occludes_lanes(&RayArrays::of(rays).lanes(), &ranges, lanes)
+        self.occludes_lanes(&RayArrays::of(rays).lanes(), &ranges, first_bits(len))
     }
 
     /// [`Mesh::occludes_bundle`] for the rays of `lanes` (bit `k`: ray `k` of `rays`, within
