@@ -604,15 +604,26 @@ fn min_keeping_on_nan(old: f32x8, new: f32x8) -> f32x8 {
 
 /// `x` rounded up to an `f32`, so that an `f32` comparison against it never cuts off a
 /// distance the `f64` interval still holds.
+///
+/// Without a branch, so that the loops over a bundle's lanes vectorise. Where rounding to
+/// nearest fell below `x`, the step up is one unit of the bits: up for `y ≥ +0`, down for
+/// `y < 0`, as `f32::next_up` takes it (`y` is then never −0, NaN or +∞).
+#[inline(always)]
 fn up(x: f64) -> f32 {
     let y = x as f32;
-    if f64::from(y) < x { y.next_up() } else { y }
+    let step = if y.is_sign_negative() { -1 } else { 1 };
+    let next_up = f32::from_bits(y.to_bits().wrapping_add_signed(step));
+    if f64::from(y) < x { next_up } else { y }
 }
 
-/// `x` rounded down to an `f32`.
+/// `x` rounded down to an `f32`, as [`up`] without a branch (`y` is then never +0, NaN or
+/// −∞).
+#[inline(always)]
 fn down(x: f64) -> f32 {
     let y = x as f32;
-    if f64::from(y) > x { y.next_down() } else { y }
+    let step = if y.is_sign_negative() { 1 } else { -1 };
+    let next_down = f32::from_bits(y.to_bits().wrapping_add_signed(step));
+    if f64::from(y) > x { next_down } else { y }
 }
 
 impl Bvh {
@@ -1739,6 +1750,75 @@ fn partition<T>(
 mod tests {
     use super::*;
     use crate::math::Vec3;
+
+    /// `up` and `down` as `f32::next_up` and `f32::next_down` define the step, with a branch.
+    fn up_with_a_branch(x: f64) -> f32 {
+        let y = x as f32;
+        if f64::from(y) < x { y.next_up() } else { y }
+    }
+
+    fn down_with_a_branch(x: f64) -> f32 {
+        let y = x as f32;
+        if f64::from(y) > x { y.next_down() } else { y }
+    }
+
+    fn assert_rounds_outward(x: f64) {
+        let (low, high) = (down(x), up(x));
+        let same = |a: f32, b: f32| a.to_bits() == b.to_bits() || a.is_nan() && b.is_nan();
+        assert!(same(high, up_with_a_branch(x)), "up({x:e}) = {high:e}");
+        assert!(same(low, down_with_a_branch(x)), "down({x:e}) = {low:e}");
+        if !x.is_nan() {
+            assert!(
+                f64::from(low) <= x && x <= f64::from(high),
+                "{x:e}: {low:e} .. {high:e}"
+            );
+        }
+    }
+
+    #[test]
+    fn rounding_to_f32_outward_brackets_the_value_at_the_edges_of_the_range() {
+        let max = f64::from(f32::MAX);
+        let tiny = f64::from(f32::from_bits(1));
+        for x in [
+            0.0,
+            -0.0,
+            1.0,
+            -1.0,
+            0.1,
+            -0.1,
+            tiny,
+            -tiny,
+            tiny / 3.0,
+            -tiny / 3.0,
+            f64::MIN_POSITIVE,
+            -f64::MIN_POSITIVE,
+            max,
+            -max,
+            max * (1.0 + 1e-9),
+            -max * (1.0 + 1e-9),
+            max * 2.0,
+            -max * 2.0,
+            f64::MAX,
+            f64::MIN,
+            f64::INFINITY,
+            f64::NEG_INFINITY,
+            f64::NAN,
+        ] {
+            assert_rounds_outward(x);
+        }
+    }
+
+    proptest::proptest! {
+        #[test]
+        fn rounding_to_f32_outward_brackets_any_value(bits in proptest::num::u64::ANY) {
+            assert_rounds_outward(f64::from_bits(bits));
+        }
+
+        #[test]
+        fn rounding_to_f32_outward_brackets_any_distance_along_a_ray(t in -1e6f64..1e6) {
+            assert_rounds_outward(t);
+        }
+    }
 
     fn unit_boxes_along_x(n: usize) -> Vec<Aabb> {
         (0..n)
