@@ -355,7 +355,8 @@ impl Mesh {
         hits: &mut [Option<(usize, TriangleHit)>],
     ) -> bool {
         let len = len.min(BUNDLE).min(intervals.len()).min(hits.len());
-        let Some(bundle) = BundleRays::from_lanes(rays, first_bits(len)) else {
+        let bundle = BundleRays::from_lanes(rays, first_bits(len));
+        let Some(bundle) = bundle.as_ref() else {
             return false;
         };
         // Each ray prepared for the triangle tests when a leaf first needs it.
@@ -365,7 +366,7 @@ impl Mesh {
         let intervals = &intervals[..len];
         self.bvh.closest_hits(
             entry,
-            &bundle,
+            bundle,
             intervals,
             &mut closest,
             |rays_met, leaf, so_far| {
@@ -473,11 +474,13 @@ impl Mesh {
         intervals: &[Interval; BUNDLE],
         lanes: u64,
     ) -> Option<u64> {
-        let bundle = BundleRays::from_lanes(rays, lanes)?;
+        // Borrowed where it was made, not moved out of the `Option`: a bundle is 2.4 KB.
+        let bundle = BundleRays::from_lanes(rays, lanes);
+        let bundle = bundle.as_ref()?;
         let mut quads = Quads::of(rays, lanes);
         Some(
             self.bvh
-                .any_hits_among(&bundle, intervals, lanes, |t, rays, ranges| {
+                .any_hits_among(bundle, intervals, lanes, |t, rays, ranges| {
                     // One triangle's corners, fetched once for all the quads that reach it.
                     let corners = self.corners(t);
                     quads_of(rays).fold(0, |hits, (q, lanes)| {
