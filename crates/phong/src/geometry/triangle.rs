@@ -373,9 +373,15 @@ impl ShearedQuad {
 
     /// The lanes among `lanes` (bit `k`: lane `k`) whose ray meets the triangle within
     /// `intervals[k]`, as bits: whether [`intersect_triangle`] finds a hit for each.
+    ///
+    /// The four lanes are tested at once whenever they share their permutation, even for a
+    /// single ray: the test costs about what one ray's costs alone, and choosing between the
+    /// two by the number of rays was a branch the processor could not predict (a shadow
+    /// walk's quads thin out as their rays are blocked). Testing every quad in lanes made the
+    /// shadow bundles 5 % faster on the bunny and 8 % on the dragon (BENCHMARKS.md).
     #[inline(always)]
     pub fn meets(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
-        match self.shared_axes && lanes.count_ones() > 1 {
+        match self.shared_axes {
             true => self.test(lanes, corners, intervals) & lanes,
             false => {
                 let [p0, p1, p2] = corners;
