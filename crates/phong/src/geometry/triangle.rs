@@ -382,7 +382,7 @@ impl ShearedQuad {
     #[inline(always)]
     pub fn meets(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.shared_axes {
-            true => self.test(lanes, corners, intervals) & lanes,
+            true => self.test(corners, intervals) & lanes,
             false => {
                 let [p0, p1, p2] = corners;
                 (0..4)
@@ -399,33 +399,32 @@ impl ShearedQuad {
 impl ShearedQuad {
     /// The lanes that meet the triangle, as bits (all four lanes tested).
     #[inline(always)]
-    fn test(&self, lanes: u32, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
+    fn test(&self, corners: [Vec3; 3], intervals: &[Interval; 4]) -> u32 {
         match self.axes[0] {
-            Axes::Yzx => self.test_in_frame::<1, 2, 0>(lanes, corners, intervals),
-            Axes::Zyx => self.test_in_frame::<2, 1, 0>(lanes, corners, intervals),
-            Axes::Zxy => self.test_in_frame::<2, 0, 1>(lanes, corners, intervals),
-            Axes::Xzy => self.test_in_frame::<0, 2, 1>(lanes, corners, intervals),
-            Axes::Xyz => self.test_in_frame::<0, 1, 2>(lanes, corners, intervals),
-            Axes::Yxz => self.test_in_frame::<1, 0, 2>(lanes, corners, intervals),
+            Axes::Yzx => self.test_in_frame::<1, 2, 0>(corners, intervals),
+            Axes::Zyx => self.test_in_frame::<2, 1, 0>(corners, intervals),
+            Axes::Zxy => self.test_in_frame::<2, 0, 1>(corners, intervals),
+            Axes::Xzy => self.test_in_frame::<0, 2, 1>(corners, intervals),
+            Axes::Xyz => self.test_in_frame::<0, 1, 2>(corners, intervals),
+            Axes::Yxz => self.test_in_frame::<1, 0, 2>(corners, intervals),
         }
     }
 
     /// [`intersect_in_frame`] in four lanes: the same operations in the same order.
+    ///
+    /// Without a branch: the distance (and its division) is computed even where every lane
+    /// misses on an edge, as most tests do. Skipping it then was a branch the processor
+    /// could not predict well: computing it always made the shadow bundles 3 % faster on the
+    /// bunny and 10 % on the dragon (BENCHMARKS.md).
     #[inline(always)]
     fn test_in_frame<const KX: usize, const KY: usize, const KZ: usize>(
         &self,
-        lanes: u32,
         [p0, p1, p2]: [Vec3; 3],
         intervals: &[Interval; 4],
     ) -> u32 {
         let relative = |p: Vec3, axis: usize| f64x4::splat(p[axis]) - self.origin[axis];
         let in_frame = |p: Vec3| [relative(p, KX), relative(p, KY), relative(p, KZ)];
         let edges = EdgesInLanes::of([in_frame(p0), in_frame(p1), in_frame(p2)], self.shear);
-        // Most tests miss in every lane (an edge between the ray and the triangle): then the
-        // distance, and its division, are not needed.
-        if edges.straddle & lanes == lanes {
-            return 0;
-        }
         let (determinant, t) = edges.distance(self.shear[2]);
         let min = f64x4::from(intervals.map(|interval| interval.min));
         let max = f64x4::from(intervals.map(|interval| interval.max));
