@@ -244,7 +244,7 @@ for scene in "${scenes[@]}"; do
         echo "$line"
     done
 
-    phong_med=- phong_range=- pov_med=- pov_range=- ratio=- phong_cpu=- pov_cpu=-
+    phong_med=- phong_range=- pov_med=- pov_range=- ratio=- round_ratio=- phong_cpu=- pov_cpu=-
     if [[ $phong_ok == yes ]]; then
         read -r phong_med lo hi < <(summarise 1 <"$scratch/phong.times")
         read -r phong_cpu _ _ < <(summarise 2 <"$scratch/phong.times")
@@ -261,17 +261,24 @@ for scene in "${scenes[@]}"; do
     fi
     if [[ $phong_ok == yes && $pov_ok == yes ]]; then
         ratio=$(awk -v p="$phong_med" -v q="$pov_med" 'BEGIN { printf "%.2fx", q / p }')
+        # Each round's two runs are seconds apart, so a change in the machine's speed falls
+        # on both: the median of the rounds' own ratios.
+        round_ratio=$(paste "$scratch/phong.times" "$scratch/pov.times" |
+            awk '{ print $3 / $1 }' | sort -g |
+            awk '{ r[NR] = $1 } END { printf "%.2fx", NR % 2 ? r[(NR + 1) / 2] : (r[NR / 2] + r[NR / 2 + 1]) / 2 }')
     fi
-    rows+=("$scene|$phong_med|$pov_med|$ratio|$phong_range|$pov_range|$phong_cpu|$pov_cpu")
+    rows+=("$scene|$phong_med|$pov_med|$ratio|$round_ratio|$phong_range|$pov_range|$phong_cpu|$pov_cpu")
 done
 
 # --- The table ---------------------------------------------------------------------------
 echo "== load after: $(cut -d' ' -f1-3 /proc/loadavg); raw times in $times_file"
 echo
-# Medians of the wall-clock times rule the ratio; the CPU columns are medians of user + system.
+# The ratio of the medians of the wall-clock times, and the median of the rounds' own ratios
+# (the two runs of a round are seconds apart, while this machine's speed moves by up to 1.7x
+# between minutes); the CPU columns are medians of user + system.
 # Plain ASCII, so that awk's byte-counted widths line up on any machine.
 {
-    echo "scene|phong median (s)|POV-Ray median (s)|ratio POV-Ray/phong|phong min .. max (s)|POV-Ray min .. max (s)|phong CPU (s)|POV-Ray CPU (s)"
+    echo "scene|phong median (s)|POV-Ray median (s)|ratio POV-Ray/phong|median of rounds' ratios|phong min .. max (s)|POV-Ray min .. max (s)|phong CPU (s)|POV-Ray CPU (s)"
     printf '%s\n' "${rows[@]}"
 } | awk -F'|' '{
     for (i = 1; i <= NF; i++) { cell[NR, i] = $i; if (length($i) > w[i]) w[i] = length($i) }
