@@ -9,15 +9,14 @@
 //! asks (`/sys/kernel/mm/transparent_hugepage/enabled` is `madvise`); a fault then maps
 //! 2 MiB. Asking for huge pages inside the system allocator's blocks (session 7) helped only
 //! the 2 MiB-aligned middle of blocks of several MiB: its blocks are aligned to 16 bytes.
-//! Mapping each block of 1 MiB or more whole and aligned took the bunny's render from 3,960
-//! faults to 1,760 and its process 2.6 % faster, and the dragon's from 9,800 to 4,700 faults
-//! (BENCHMARKS.md, session 21).
+//! Mapping each block of 1 MiB or more whole and aligned took the bunny's render from 3,950
+//! faults to 1,740 (system time 19.3 → 11.8 ms, the process 2 % faster), and the dragon's
+//! from 9,800 to 4,700 faults (BENCHMARKS.md, session 21).
 //!
-//! The cost: a block rounds up to whole 2 MiB pages, so it takes at most twice its size
-//! (the dragon's peak went down, 94.8 → 90.6 MB, as fewer blocks were partly huge). Where
-//! the kernel has no huge pages (or they are `never`), `madvise` fails or does nothing, the
-//! result is ignored, and the rounding costs address space only: untouched pages are never
-//! mapped.
+//! The cost: a block rounds up to whole 2 MiB pages, so it takes at most twice its size (yet
+//! the dragon's peak went down, from about 95,400 KiB to 90,800). Where the kernel has no
+//! huge pages (or they are `never`), `madvise` fails or does nothing, the result is ignored,
+//! and the rounding costs address space only: untouched pages are never mapped.
 //!
 //! This is the one module of the workspace with `unsafe` code: [`GlobalAlloc`] is an unsafe
 //! trait, and `mmap`, `munmap` and `madvise` are system calls. The library itself stays
