@@ -22,6 +22,27 @@ pub fn four_vectors(vector: impl Fn(usize) -> Vec3) -> Vectors4 {
     )
 }
 
+/// The SIMD mask of the lanes whose bits are set in `bits` (of the lowest four).
+pub fn mask_of(bits: u32) -> f64x4 {
+    /// Every mask of four lanes, by its bits: one load instead of a loop.
+    const MASKS: [[u64; 4]; 16] = {
+        let mut masks = [[0; 4]; 16];
+        let mut bits = 0;
+        while bits < 16 {
+            let mut k = 0;
+            while k < 4 {
+                if bits & (1 << k) != 0 {
+                    masks[bits][k] = u64::MAX;
+                }
+                k += 1;
+            }
+            bits += 1;
+        }
+        masks
+    };
+    wide::bytemuck::cast(MASKS[(bits & 0xF) as usize])
+}
+
 /// A half-line `origin + t·direction`. `direction` is unit length wherever the renderer makes one.
 #[derive(Clone, Copy, Debug, PartialEq)]
 pub struct Ray {

@@ -31,7 +31,7 @@ use crate::cull::{BoundingSphere, Frustum};
 use crate::geometry::{Mesh, MeshShading, Plane, Shape, Sphere};
 use crate::light::Light;
 use crate::material::{Illumination, Material};
-use crate::math::{Aabb, Interval, Ray, Vec3, four_vectors};
+use crate::math::{Aabb, Interval, Ray, Vec3, four_vectors, mask_of};
 use crate::render::{self, PrimaryHit, RenderStats, Tile};
 use crate::scene::{Candidates, Intersection, NamedMaterial, Scene};
 use crate::shading::{SpecularModel, Terms, Viewer, blinn_phong_specular};
@@ -1673,27 +1673,6 @@ fn mesh_shadows(mesh: &Mesh, lanes: &LightLanes, open: u64) -> u64 {
             }
             blocked
         })
-}
-
-/// The SIMD mask of the lanes whose bits are set in `bits` (of the lowest four).
-fn mask_of(bits: u32) -> f64x4 {
-    /// Every mask of four lanes, by its bits: one load instead of a loop.
-    const MASKS: [[u64; WIDTH]; 16] = {
-        let mut masks = [[0; WIDTH]; 16];
-        let mut bits = 0;
-        while bits < 16 {
-            let mut k = 0;
-            while k < WIDTH {
-                if bits & (1 << k) != 0 {
-                    masks[bits][k] = u64::MAX;
-                }
-                k += 1;
-            }
-            bits += 1;
-        }
-        masks
-    };
-    wide::bytemuck::cast(MASKS[(bits & 0xF) as usize])
 }
 
 /// The distinct values among four lanes' `values`, in order of their first lane, each with

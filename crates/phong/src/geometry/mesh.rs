@@ -10,7 +10,7 @@ use crate::geometry::transform::Transform;
 use crate::geometry::triangle::{
     ShearedQuad, ShearedRay, TriangleHit, TriangleTest, WithTriangleTest, intersect_triangle,
 };
-use crate::math::{Aabb, Interval, Ray, Vec3, Vectors4};
+use crate::math::{Aabb, Interval, Ray, Vec3, Vectors4, mask_of};
 use crate::mesh::{MeshData, NO_INDEX};
 use wide::f64x4;
 
@@ -689,11 +689,12 @@ impl<'a> Quads<'a> {
         self.prepared[q].get_or_insert_with(|| {
             let in_quad = (lanes >> (QUAD * q)) & 0xF;
             let first = QUAD * q + in_quad.trailing_zeros() as usize;
-            let four: [Ray; QUAD] = std::array::from_fn(|k| {
-                let lane = QUAD * q + k;
-                rays.ray(if in_quad & (1 << k) != 0 { lane } else { first })
-            });
-            ShearedQuad::new(&four)
+            let inside = mask_of(in_quad as u32);
+            let four = |values: &[f64; BUNDLE]| {
+                let lanes: [f64; QUAD] = std::array::from_fn(|k| values[QUAD * q + k]);
+                inside.select(f64x4::from(lanes), f64x4::splat(values[first]))
+            };
+            ShearedQuad::from_lanes(rays.origin.map(four), rays.direction.map(four))
         })
     }
 }

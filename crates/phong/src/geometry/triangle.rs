@@ -360,6 +360,48 @@ impl ShearedQuad {
         }
     }
 
+    /// [`ShearedQuad::new`] for the rays that start at `origin` and go along `direction`, lane
+    /// by lane (each `[x, y, z]`): the same quad, bit for bit. Where the four share their
+    /// permutation (the usual case for a bundle, which goes one way) it is found and the
+    /// shears divided in lanes, three divisions of four instead of twelve of one.
+    #[inline(always)]
+    pub fn from_lanes(origin: [f64x4; 3], direction: [f64x4; 3]) -> Self {
+        let [dx, dy, dz] = direction;
+        // `kz` as `DVec3::max_position` of `|d|` picks it: the first largest.
+        let (ax, ay, az) = (dx.abs(), dy.abs(), dz.abs());
+        let y_wins = ay.simd_gt(ax);
+        let z_wins = az.simd_gt(y_wins.select(ay, ax));
+        let along_z = z_wins.select(dz, y_wins.select(dy, dx));
+        let (z_bits, y_bits) = (z_wins.to_bitmask(), (y_wins & !z_wins).to_bitmask());
+        let negative = along_z.simd_lt(f64x4::ZERO).to_bitmask();
+        let same = |bits: u32| bits == 0 || bits == 0xF;
+        if !(same(z_bits) && same(y_bits) && same(negative)) {
+            let lane = |v: &[f64x4; 3], k: usize| {
+                Vec3::new(v[0].as_array()[k], v[1].as_array()[k], v[2].as_array()[k])
+            };
+            let rays: [Ray; 4] =
+                std::array::from_fn(|k| Ray::new(lane(&origin, k), lane(&direction, k)));
+            return Self::new(&rays);
+        }
+        let kz = if z_bits != 0 {
+            2
+        } else {
+            usize::from(y_bits != 0)
+        };
+        let axes = Axes::of(kz, negative != 0);
+        let [kx, ky, _] = axes.indices();
+        Self {
+            axes: [axes; 4],
+            shared_axes: true,
+            origin,
+            shear: [
+                direction[kx] / along_z,
+                direction[ky] / along_z,
+                f64x4::ONE / along_z,
+            ],
+        }
+    }
+
     /// Lane `k` as a ray of its own.
     fn ray(&self, k: usize) -> ShearedRay {
         let lane =
@@ -593,7 +635,82 @@ mod tests {
         assert_quad_matches_alone(&rays, [P0, P1, P2], [Interval::POSITIVE; 4]);
     }
 
+    /// Every field of two quads, as bits.
+    fn assert_same_quad(a: &ShearedQuad, b: &ShearedQuad) {
+        let bits = |v: &[f64x4; 3]| v.map(|lanes| lanes.to_array().map(f64::to_bits));
+        assert_eq!(a.axes, b.axes);
+        assert_eq!(a.shared_axes, b.shared_axes);
+        assert_eq!(bits(&a.origin), bits(&b.origin));
+        assert_eq!(bits(&a.shear), bits(&b.shear));
+    }
+
+    /// [`ShearedQuad::from_lanes`] of four rays against [`ShearedQuad::new`] of them.
+    fn assert_lanes_make_the_same_quad(rays: &[Ray; 4]) {
+        let lanes = |of: fn(&Ray) -> Vec3| -> [f64x4; 3] {
+            std::array::from_fn(|axis| f64x4::from(rays.map(|ray| of(&ray)[axis])))
+        };
+        let from_lanes = ShearedQuad::from_lanes(lanes(|r| r.origin), lanes(|r| r.direction));
+        assert_same_quad(&from_lanes, &ShearedQuad::new(rays));
+    }
+
+    #[test]
+    fn a_quad_from_lanes_is_the_quad_of_its_rays_in_every_frame_and_on_ties() {
+        let from = |d: [f64; 3]| Ray::new(Vec3::new(0.1, -0.2, 0.3), Vec3::from_array(d));
+        // Each axis largest, either way, all four alike: one frame (ties go to the first
+        // axis, as `DVec3::max_position` takes it).
+        for d in [
+            [1.0, 0.2, 0.1],
+            [-1.0, 0.2, 0.1],
+            [0.2, 1.0, -0.1],
+            [0.2, -1.0, 0.1],
+            [0.1, 0.2, 1.0],
+            [0.1, 0.2, -1.0],
+            [0.6, 0.6, 0.1],
+            [0.5, -0.5, 0.5],
+        ] {
+            let quad =
+                ShearedQuad::from_lanes([0.1, -0.2, 0.3].map(f64x4::splat), d.map(f64x4::splat));
+            assert!(quad.shared_axes);
+            assert_lanes_make_the_same_quad(&[from(d); 4]);
+        }
+        // Lanes in different frames, or differing only in the sign along the largest axis.
+        assert_lanes_make_the_same_quad(&[
+            from([1.0, 0.0, 0.0]),
+            from([0.0, 1.0, 0.0]),
+            from([0.0, 0.0, 1.0]),
+            from([0.6, 0.6, 0.1]),
+        ]);
+        assert_lanes_make_the_same_quad(&[
+            from([0.1, 0.1, 1.0]),
+            from([0.1, 0.1, 1.0]),
+            from([0.1, 0.1, -1.0]),
+            from([0.1, 0.1, 1.0]),
+        ]);
+    }
+
     proptest::proptest! {
+        /// Bit for bit the quad `ShearedQuad::new` makes, for bundles that go one way (the
+        /// shared frame) and for rays that do not.
+        #[test]
+        fn a_quad_from_lanes_is_the_quad_of_its_rays(
+            origins in proptest::array::uniform4(proptest::array::uniform3(-2.0f64..2.0)),
+            aims in proptest::array::uniform4(proptest::array::uniform3(-1.0f64..1.0)),
+            spread in 0.0f64..0.2,
+        ) {
+            let rays = std::array::from_fn(|k| {
+                let direction = Vec3::from_array(aims[k]) + Vec3::new(0.0, 0.3, 0.0);
+                Ray::new(Vec3::from_array(origins[k]), direction.normalize_or(Vec3::Y))
+            });
+            assert_lanes_make_the_same_quad(&rays);
+            // Four nearly parallel rays, as a bundle's, usually in one frame.
+            let base = Vec3::from_array(aims[0]).normalize_or(Vec3::Y);
+            let close = std::array::from_fn(|k| {
+                let nudge = spread * Vec3::from_array(aims[k]);
+                Ray::new(Vec3::from_array(origins[k]), (base + nudge).normalize_or(base))
+            });
+            assert_lanes_make_the_same_quad(&close);
+        }
+
         #[test]
         fn a_quad_of_random_rays_finds_what_each_finds_alone(
             origin in proptest::array::uniform3(-2.0f64..2.0),
