@@ -376,9 +376,6 @@ impl ShearedQuad {
         let negative = along_z.simd_lt(f64x4::ZERO).to_bitmask();
         let same = |bits: u32| bits == 0 || bits == 0xF;
         if !(same(z_bits) && same(y_bits) && same(negative)) {
-            let lane = |v: &[f64x4; 3], k: usize| {
-                Vec3::new(v[0].as_array()[k], v[1].as_array()[k], v[2].as_array()[k])
-            };
             let rays: [Ray; 4] =
                 std::array::from_fn(|k| Ray::new(lane(&origin, k), lane(&direction, k)));
             return Self::new(&rays);
@@ -404,12 +401,10 @@ impl ShearedQuad {
 
     /// Lane `k` as a ray of its own.
     fn ray(&self, k: usize) -> ShearedRay {
-        let lane =
-            |v: &[f64x4; 3]| Vec3::new(v[0].as_array()[k], v[1].as_array()[k], v[2].as_array()[k]);
         ShearedRay {
-            origin: lane(&self.origin),
+            origin: lane(&self.origin, k),
             axes: self.axes[k],
-            shear: lane(&self.shear),
+            shear: lane(&self.shear, k),
         }
     }
 
@@ -436,6 +431,11 @@ impl ShearedQuad {
             }
         }
     }
+}
+
+/// Lane `k` of vectors kept coordinate by coordinate (`[x, y, z]`).
+fn lane(v: &[f64x4; 3], k: usize) -> Vec3 {
+    Vec3::new(v[0].as_array()[k], v[1].as_array()[k], v[2].as_array()[k])
 }
 
 impl ShearedQuad {
