@@ -22,7 +22,7 @@ use args::{CheckArgs, Cli, Command, ExplainArgs, ModelArg, PlotCommand, RenderAr
 use phong::aov::{Aov, render_aovs};
 use phong::image::PngStream;
 use phong::io::scene_file::{SceneOptions, load_scene_with_limits, parse_scene_with};
-use phong::render::{RenderControl, render};
+use phong::render::{RenderControl, render, render_rows};
 use phong::scene::{RenderOverrides, Scene};
 use phong::{SpecularModel, Viewer, output};
 
@@ -125,53 +125,46 @@ fn run_render(args: &RenderArgs) -> Result<()> {
     if !aovs.is_empty() {
         return write_with_aovs(&scene, &aovs, &output, args.quiet, started);
     }
-    // A PNG is encoded while the rows below are rendered, into memory, and written when
-    // the render is complete; the float formats are written from the finished image.
-    let png = if format == output::ImageFormat::Png {
-        let (width, height) = (scene.settings.width, scene.settings.height);
-        let stream = PngStream::new(width, height).context("cannot start the PNG encoder")?;
-        Some(Mutex::new(stream))
-    } else {
-        None
+    let control = RenderControl {
+        progress: Some(&on_row),
+        cancel: Some(&cancel),
+        ..RenderControl::default()
     };
-    let encode_rows = |rows: &[u8]| {
-        if let Some(png) = &png {
+    // A PNG is encoded while the rows below are rendered, into memory, and written when
+    // the render is complete, without an image in memory; the float formats are written
+    // from the finished image.
+    let stats = if format == output::ImageFormat::Png {
+        let (width, height) = (scene.settings.width, scene.settings.height);
+        let png = PngStream::new(width, height).context("cannot start the PNG encoder")?;
+        let png = Mutex::new(png);
+        let encode_rows = |rows: &[u8]| {
             let mut png = png.lock().unwrap_or_else(|poisoned| poisoned.into_inner());
             png.write_rows(rows);
-        }
+        };
+        let rendered = pool.install(|| render_rows(&scene, control, &encode_rows));
+        progress.finish();
+        let stats = rendered.context("interrupted; no image was written")?;
+        let png = png
+            .into_inner()
+            .unwrap_or_else(|poisoned| poisoned.into_inner());
+        let encoded = png.finish();
+        output::write_atomically(&output, |out| Ok(out.write_all(&encoded?)?))?;
+        stats
+    } else {
+        let rendered = pool.install(|| render(&scene, control));
+        progress.finish();
+        let (image, stats) = rendered.context("interrupted; no image was written")?;
+        output::save(&image, &output)?;
+        // The process ends soon, and the system takes its memory back at once.
+        std::mem::forget(image);
+        stats
     };
-    let rendered = pool.install(|| {
-        render(
-            &scene,
-            RenderControl {
-                progress: Some(&on_row),
-                cancel: Some(&cancel),
-                eight_bit_only: format == output::ImageFormat::Png,
-                rows_in_order: png
-                    .as_ref()
-                    .map(|_| &encode_rows as &(dyn Fn(&[u8]) + Sync)),
-            },
-        )
-    });
-    progress.finish();
-    let (image, stats) = rendered.context("interrupted; no image was written")?;
-    match png {
-        Some(png) => {
-            let png = png
-                .into_inner()
-                .unwrap_or_else(|poisoned| poisoned.into_inner());
-            let encoded = png.finish();
-            output::write_atomically(&output, |out| Ok(out.write_all(&encoded?)?))?;
-        }
-        None => output::save(&image, &output)?,
-    }
     let seconds = started.elapsed().as_secs_f64();
     if !args.quiet {
         eprintln!("{}", report::summary(&scene, &stats, seconds, &output));
     }
     // The process ends here, and the system takes its memory back at once; freeing the
-    // scene and the image piece by piece first took ~20 ms of the dragon's 0.85 s.
-    std::mem::forget(image);
+    // scene piece by piece first took ~20 ms of the dragon's 0.85 s.
     std::mem::forget(scene);
     Ok(())
 }

@@ -79,22 +79,25 @@ pub type RowsHook<'a> = dyn Fn(&[u8]) + Sync + 'a;
 /// A thread that finishes a band leaves it in `waiting` and, if no other thread is handing
 /// bands on at that moment, hands on every band that is next in turn; otherwise it goes
 /// back to rendering at once, and the thread that is handing on takes its band too.
-struct RowsInOrder<'a, 'h> {
+///
+/// A band is held as `B`: the framebuffer's rows (`&[u8]`), or a buffer of its own
+/// (`Vec<u8>`, [`render_rows`]) that is given back once handed on, for a later band.
+struct RowsInOrder<'h, B> {
     hook: &'h RowsHook<'h>,
-    waiting: Mutex<Waiting<'a>>,
+    waiting: Mutex<Waiting<B>>,
     /// Held by the one thread that calls `hook`, so that its calls are one at a time.
     handing_on: Mutex<()>,
 }
 
 /// The next band to hand on, and the finished bands below it.
-struct Waiting<'a> {
+struct Waiting<B> {
     next: usize,
-    finished: Vec<Option<&'a [u8]>>,
+    finished: Vec<Option<B>>,
 }
 
-impl<'a> Waiting<'a> {
+impl<B> Waiting<B> {
     /// The next band in turn, if it is finished; it is then counted as handed on.
-    fn take_next(&mut self) -> Option<&'a [u8]> {
+    fn take_next(&mut self) -> Option<B> {
         let rows = self.finished.get_mut(self.next)?.take()?;
         self.next += 1;
         Some(rows)
@@ -105,26 +108,29 @@ impl<'a> Waiting<'a> {
     }
 }
 
-impl<'a, 'h> RowsInOrder<'a, 'h> {
+impl<'h, B: AsRef<[u8]>> RowsInOrder<'h, B> {
     /// Nothing handed on yet, of `bands` bands.
     fn new(hook: &'h RowsHook<'h>, bands: usize) -> Self {
         Self {
             hook,
             waiting: Mutex::new(Waiting {
                 next: 0,
-                finished: vec![None; bands],
+                finished: (0..bands).map(|_| None).collect(),
             }),
             handing_on: Mutex::new(()),
         }
     }
 
-    fn band_finished(&self, band: usize, rows: &'a [u8]) {
+    /// Leaves `rows`, band `band`, to be handed on in turn; each band this call hands on is
+    /// then given to `handed_on`.
+    fn band_finished(&self, band: usize, rows: B, mut handed_on: impl FnMut(B)) {
         self.waiting_state().finished[band] = Some(rows);
         // A band left after the handing-on thread looked for it, but before it let go, would
         // be missed: so look again after letting go.
         while let Ok(handing_on) = self.handing_on.try_lock() {
             while let Some(rows) = self.waiting_state().take_next() {
-                (self.hook)(rows);
+                (self.hook)(rows.as_ref());
+                handed_on(rows);
             }
             drop(handing_on);
             if !self.waiting_state().next_is_finished() {
@@ -133,7 +139,7 @@ impl<'a, 'h> RowsInOrder<'a, 'h> {
         }
     }
 
-    fn waiting_state(&self) -> std::sync::MutexGuard<'_, Waiting<'a>> {
+    fn waiting_state(&self) -> std::sync::MutexGuard<'_, Waiting<B>> {
         self.waiting
             .lock()
             .unwrap_or_else(|poisoned| poisoned.into_inner())
@@ -151,21 +157,114 @@ pub fn render(
     control: RenderControl<'_>,
 ) -> Result<(Framebuffer, RenderStats), Cancelled> {
     let settings = &scene.settings;
-    let (width, height) = (settings.width, settings.height);
     let side = tile_side(settings.samples);
-    let mut framebuffer = Framebuffer::new(width, height);
-    let keep_linear = !control.eight_bit_only;
-    if !keep_linear {
+    let mut framebuffer = Framebuffer::new(settings.width, settings.height);
+    if control.eight_bit_only {
         framebuffer.drop_linear();
     }
-    let rows_done = AtomicU64::new(0);
-    let render_band = |band: u32, linear: &mut [[f32; 3]], encoded: &mut [u8]| {
+    let bands = BandRenderer::new(scene, &control, !control.eight_bit_only);
+    let (linear_bands, encoded_bands) = framebuffer.bands_mut(side);
+    let rows_in_order = control
+        .rows_in_order
+        .map(|hook| RowsInOrder::new(hook, encoded_bands.len()));
+    let band_stats = for_each_band(
+        linear_bands.zip(encoded_bands).enumerate(),
+        |(band, (linear, encoded))| {
+            let stats = bands.render(band as u32, linear, encoded)?;
+            if let Some(rows_in_order) = &rows_in_order {
+                rows_in_order.band_finished(band, &*encoded, drop);
+            }
+            Some(stats)
+        },
+    );
+    Ok((framebuffer, total_of(band_stats)?))
+}
+
+/// Renders the scene as [`render`] does, but keeps no image: the 8-bit values of each band
+/// of rows go to `rows`, as to [`RenderControl::rows_in_order`] (row after row from the top,
+/// each once, never two calls at once), and the band's memory then serves a later band. So a
+/// PNG can be made with a few bands in memory instead of the whole image: at 1080p, 6 MB
+/// less memory touched for the first time (some 1,500 page faults).
+/// `control.eight_bit_only` and `control.rows_in_order` are not used.
+///
+/// # Errors
+/// [`Cancelled`] when `control.cancel` was set during the render; the calls to `rows` then
+/// stop.
+pub fn render_rows(
+    scene: &Scene,
+    control: RenderControl<'_>,
+    rows: &RowsHook<'_>,
+) -> Result<RenderStats, Cancelled> {
+    let settings = &scene.settings;
+    let side = tile_side(settings.samples);
+    let band_bytes = 3 * settings.width as usize * side as usize;
+    let image_bytes = 3 * settings.width as usize * settings.height as usize;
+    let band_count = image_bytes.div_ceil(band_bytes.max(1));
+    let bands = BandRenderer::new(scene, &control, false);
+    let rows_in_order = RowsInOrder::new(rows, band_count);
+    // Bands handed on, whose memory waits for the next band a thread starts.
+    let spare: Mutex<Vec<Vec<u8>>> = Mutex::new(Vec::new());
+    let take_spare = || spare.lock().unwrap_or_else(|e| e.into_inner()).pop();
+    let render_and_hand_on = |band: usize| {
+        let bytes = band_bytes.min(image_bytes - band * band_bytes);
+        let mut encoded = take_spare().unwrap_or_default();
+        encoded.resize(bytes, 0);
+        let stats = bands.render(band as u32, &mut [], &mut encoded)?;
+        rows_in_order.band_finished(band, encoded, |spent| {
+            spare.lock().unwrap_or_else(|e| e.into_inner()).push(spent);
+        });
+        Some(stats)
+    };
+    total_of(for_each_band(0..band_count, render_and_hand_on))
+}
+
+/// The sum of the bands' statistics, or [`Cancelled`] if a band was skipped.
+fn total_of(band_stats: Vec<Option<RenderStats>>) -> Result<RenderStats, Cancelled> {
+    let mut total = RenderStats::default();
+    for stats in band_stats {
+        total.add(&stats.ok_or(Cancelled)?);
+    }
+    Ok(total)
+}
+
+/// What every band of a render shares: the scene, its controls, and whether the linear
+/// values are kept.
+struct BandRenderer<'a> {
+    scene: &'a Scene,
+    control: &'a RenderControl<'a>,
+    keep_linear: bool,
+    rows_done: AtomicU64,
+}
+
+impl<'a> BandRenderer<'a> {
+    fn new(scene: &'a Scene, control: &'a RenderControl<'a>, keep_linear: bool) -> Self {
+        Self {
+            scene,
+            control,
+            keep_linear,
+            rows_done: AtomicU64::new(0),
+        }
+    }
+
+    /// Renders band `band` (rows `band · side ..`, tile by tile) into `linear` (when the
+    /// linear values are kept) and `encoded`, both the band's own pixels; `None` when the
+    /// render is cancelled.
+    fn render(
+        &self,
+        band: u32,
+        linear: &mut [[f32; 3]],
+        encoded: &mut [u8],
+    ) -> Option<RenderStats> {
+        let control = self.control;
         if control
             .cancel
             .is_some_and(|flag| flag.load(Ordering::Relaxed))
         {
             return None;
         }
+        let settings = &self.scene.settings;
+        let (width, height) = (settings.width, settings.height);
+        let side = tile_side(settings.samples);
         let mut stats = RenderStats::default();
         let mut scratch = TileScratch::default();
         let y0 = band * side;
@@ -177,10 +276,10 @@ pub fn render(
                 width: side.min(width - x0),
                 height: rows,
             };
-            let values = render_tile_values(scene, &tile, &mut scratch, &mut stats);
+            let values = render_tile_values(self.scene, &tile, &mut scratch, &mut stats);
             for (row, pixels) in values.chunks(tile.width as usize).enumerate() {
                 let i = (row as u32 * width + x0) as usize;
-                if keep_linear {
+                if self.keep_linear {
                     for (linear, &color) in linear[i..i + pixels.len()].iter_mut().zip(pixels) {
                         *linear = crate::image::linear_f32(color);
                     }
@@ -189,27 +288,12 @@ pub fn render(
                 settings.encoding.encode_colors(pixels, bytes);
             }
         }
-        let done = rows_done.fetch_add(u64::from(rows), Ordering::Relaxed) + u64::from(rows);
+        let done = self.rows_done.fetch_add(u64::from(rows), Ordering::Relaxed) + u64::from(rows);
         if let Some(progress) = control.progress {
             progress(done as u32);
         }
         Some(stats)
-    };
-    let (linear_bands, encoded_bands) = framebuffer.bands_mut(side);
-    let rows_in_order = control
-        .rows_in_order
-        .map(|hook| RowsInOrder::new(hook, encoded_bands.len()));
-    let band_stats = for_each_band(
-        linear_bands,
-        encoded_bands,
-        &render_band,
-        rows_in_order.as_ref(),
-    );
-    let mut total = RenderStats::default();
-    for stats in band_stats {
-        total.add(&stats.ok_or(Cancelled)?);
     }
-    Ok((framebuffer, total))
 }
 
 /// The side of the square tiles: 8 pixels, smaller when the pixels take many samples, so
@@ -223,30 +307,18 @@ fn tile_side(samples: u32) -> u32 {
     side
 }
 
-/// Runs `render_band` on every band of rows, in parallel when the `parallel` feature is on,
-/// and hands each finished band to `rows_in_order`.
+/// Runs `render_and_hand_on` on every band, in parallel when the `parallel` feature is on,
+/// and collects what it returns, in the bands' order.
 ///
 /// In parallel the bands are handed out from the top down, one to each thread that is free
 /// (`par_bridge`), so that they finish roughly in order and [`RenderControl::rows_in_order`]
 /// seldom waits.
-fn for_each_band<'a, F>(
-    linear_bands: std::slice::ChunksMut<'a, [f32; 3]>,
-    encoded_bands: std::slice::ChunksMut<'a, u8>,
-    render_band: &F,
-    rows_in_order: Option<&RowsInOrder<'a, '_>>,
-) -> Vec<Option<RenderStats>>
+fn for_each_band<I, F>(bands: I, render_and_hand_on: F) -> Vec<Option<RenderStats>>
 where
-    F: Fn(u32, &mut [[f32; 3]], &mut [u8]) -> Option<RenderStats> + Sync,
+    I: Iterator + Send,
+    I::Item: Send,
+    F: Fn(I::Item) -> Option<RenderStats> + Sync + Send,
 {
-    let bands = linear_bands.zip(encoded_bands).enumerate();
-    let render_and_hand_on =
-        |(band, (linear, encoded)): (usize, (&'a mut [[f32; 3]], &'a mut [u8]))| {
-            let stats = render_band(band as u32, linear, encoded)?;
-            if let Some(rows_in_order) = rows_in_order {
-                rows_in_order.band_finished(band, encoded);
-            }
-            Some(stats)
-        };
     #[cfg(feature = "parallel")]
     {
         use rayon::prelude::*;
@@ -842,16 +914,16 @@ mod tests {
         let hook = |rows: &[u8]| handed_on.lock().unwrap().push(rows[0]);
         let rows_in_order = RowsInOrder::new(&hook, 4);
         let bands: [&[u8]; 4] = [&[0], &[1], &[2], &[3]];
-        rows_in_order.band_finished(2, bands[2]);
+        rows_in_order.band_finished(2, bands[2], drop);
         assert!(
             handed_on.lock().unwrap().is_empty(),
             "band 2 waits for 0 and 1"
         );
-        rows_in_order.band_finished(0, bands[0]);
+        rows_in_order.band_finished(0, bands[0], drop);
         assert_eq!(*handed_on.lock().unwrap(), [0]);
-        rows_in_order.band_finished(3, bands[3]);
+        rows_in_order.band_finished(3, bands[3], drop);
         assert_eq!(*handed_on.lock().unwrap(), [0]);
-        rows_in_order.band_finished(1, bands[1]);
+        rows_in_order.band_finished(1, bands[1], drop);
         assert_eq!(*handed_on.lock().unwrap(), [0, 1, 2, 3]);
     }
 }

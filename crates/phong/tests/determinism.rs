@@ -5,7 +5,7 @@
 
 use phong::image::{Framebuffer, PngStream};
 use phong::io::parse_scene;
-use phong::render::{RenderControl, render};
+use phong::render::{Cancelled, RenderControl, render, render_rows};
 use std::sync::atomic::Ordering;
 
 mod common;
@@ -164,6 +164,60 @@ fn rows_in_order_hands_on_every_row_once_from_the_top_down() {
             "{threads} threads"
         );
     }
+}
+
+#[test]
+fn a_render_of_rows_alone_hands_on_the_rows_of_the_image() {
+    let mut scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
+    // Many bands of eight rows, the last one short, so that threads finish them out of
+    // order and band buffers are handed back and used again.
+    scene.settings.height = 203;
+    let (image, image_stats) = render(&scene, RenderControl::default()).unwrap();
+    for threads in [1, 2, 7] {
+        let received = std::sync::Mutex::new(Vec::new());
+        let calls = std::sync::atomic::AtomicUsize::new(0);
+        let inside = std::sync::atomic::AtomicBool::new(false);
+        let hook = |rows: &[u8]| {
+            assert!(!inside.swap(true, Ordering::SeqCst), "two calls at once");
+            assert_eq!(rows.len() % (3 * scene.settings.width as usize), 0);
+            received.lock().unwrap().extend_from_slice(rows);
+            calls.fetch_add(1, Ordering::SeqCst);
+            inside.store(false, Ordering::SeqCst);
+        };
+        let stats = rayon::ThreadPoolBuilder::new()
+            .num_threads(threads)
+            .build()
+            .unwrap()
+            .install(|| render_rows(&scene, RenderControl::default(), &hook))
+            .unwrap();
+        assert_eq!(stats, image_stats, "{threads} threads");
+        assert_eq!(received.into_inner().unwrap(), image.encoded_bytes());
+        assert_eq!(calls.into_inner(), 203usize.div_ceil(8));
+    }
+}
+
+#[test]
+fn a_cancelled_render_of_rows_stops_handing_them_on() {
+    let mut scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
+    scene.settings.height = 203;
+    let cancel = std::sync::atomic::AtomicBool::new(false);
+    let calls = std::sync::atomic::AtomicUsize::new(0);
+    // The first band handed on cancels the rest.
+    let hook = |_: &[u8]| {
+        calls.fetch_add(1, Ordering::SeqCst);
+        cancel.store(true, Ordering::SeqCst);
+    };
+    let control = RenderControl {
+        cancel: Some(&cancel),
+        ..RenderControl::default()
+    };
+    let one_thread = rayon::ThreadPoolBuilder::new()
+        .num_threads(1)
+        .build()
+        .unwrap();
+    let result = one_thread.install(|| render_rows(&scene, control, &hook));
+    assert_eq!(result, Err(Cancelled));
+    assert_eq!(calls.into_inner(), 1, "no band after the cancel");
 }
 
 #[test]
