@@ -3,7 +3,6 @@
 
 mod args;
 #[cfg(target_os = "linux")]
-mod huge_pages;
 mod plot;
 mod report;
 mod sweep;
@@ -25,10 +24,6 @@ use phong::io::scene_file::{SceneOptions, load_scene_with_limits, parse_scene_wi
 use phong::render::{RenderControl, render, render_rows};
 use phong::scene::{RenderOverrides, Scene};
 use phong::{SpecularModel, Viewer, output};
-
-#[cfg(target_os = "linux")]
-#[global_allocator]
-static ALLOCATOR: huge_pages::HugePageAllocator = huge_pages::HugePageAllocator;
 
 /// The scene rendered when no scene file is given: a row of spheres from dull to shiny.
 const BUILTIN_SCENE: &str = include_str!("builtin.toml");
