@@ -2,7 +2,6 @@
 //! render, write the image, report.
 
 mod args;
-#[cfg(target_os = "linux")]
 mod plot;
 mod report;
 mod sweep;
