@@ -1200,16 +1200,11 @@ impl Placed {
                 root.append_to(&mut all, global);
                 all.swap(0, start);
                 all.remove(start);
-                // Copied into an array of the exact size, as `shrink_to_fit` would, but in
-                // parallel: nodes are over-aligned, so shrinking allocates and copies anyway,
-                // and the reserved room must go (freed memory the allocator put there can
-                // be resident: without this the dragon's render peaks at 124 MB, not 98).
-                let mut exact = Vec::new();
-                {
-                    use rayon::prelude::*;
-                    all.par_iter().copied().collect_into_vec(&mut exact);
-                }
-                return exact;
+                // Kept with the room reserved for it (`Placed::new`): the room it does not
+                // use was never written, so it costs address space only. (Copying the nodes
+                // into an array of the exact size touched that much fresh memory again: the
+                // dragon's peak RSS was 94.3 MB with the copy and 90.8 MB without it.)
+                return all;
             }
         }
         // Nothing was placed: the root's piece is the tree as it is.
