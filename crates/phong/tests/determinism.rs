@@ -131,22 +131,40 @@ fn a_render_for_a_png_alone_has_the_same_eight_bit_values() {
     assert_eq!(png, same);
 }
 
+/// What a rows hook was handed: the bytes in order and the number of calls, checking that
+/// no two calls overlap and that each hands whole rows of `width` pixels.
+#[derive(Default)]
+struct RowsReceived {
+    bytes: std::sync::Mutex<Vec<u8>>,
+    calls: std::sync::atomic::AtomicUsize,
+    inside: std::sync::atomic::AtomicBool,
+}
+
+impl RowsReceived {
+    fn take(&self, rows: &[u8], width: u32) {
+        assert!(
+            !self.inside.swap(true, Ordering::SeqCst),
+            "two calls at once"
+        );
+        assert_eq!(rows.len() % (3 * width as usize), 0);
+        self.bytes.lock().unwrap().extend_from_slice(rows);
+        self.calls.fetch_add(1, Ordering::SeqCst);
+        self.inside.store(false, Ordering::SeqCst);
+    }
+
+    fn into_parts(self) -> (Vec<u8>, usize) {
+        (self.bytes.into_inner().unwrap(), self.calls.into_inner())
+    }
+}
+
 #[test]
 fn rows_in_order_hands_on_every_row_once_from_the_top_down() {
     let mut scene = parse_scene(&scene_text(1), "determinism.toml").unwrap();
     // Many bands of eight rows, so that threads finish them out of order.
     scene.settings.height = 203;
     for threads in [1, 2, 7] {
-        let received = std::sync::Mutex::new(Vec::new());
-        let calls = std::sync::atomic::AtomicUsize::new(0);
-        let inside = std::sync::atomic::AtomicBool::new(false);
-        let hook = |rows: &[u8]| {
-            assert!(!inside.swap(true, Ordering::SeqCst), "two calls at once");
-            assert_eq!(rows.len() % (3 * scene.settings.width as usize), 0);
-            received.lock().unwrap().extend_from_slice(rows);
-            calls.fetch_add(1, Ordering::SeqCst);
-            inside.store(false, Ordering::SeqCst);
-        };
+        let received = RowsReceived::default();
+        let hook = |rows: &[u8]| received.take(rows, scene.settings.width);
         let control = RenderControl {
             rows_in_order: Some(&hook),
             ..RenderControl::default()
@@ -157,12 +175,9 @@ fn rows_in_order_hands_on_every_row_once_from_the_top_down() {
             .unwrap()
             .install(|| render(&scene, control))
             .unwrap();
-        assert_eq!(received.into_inner().unwrap(), image.encoded_bytes());
-        assert_eq!(
-            calls.into_inner(),
-            203usize.div_ceil(8),
-            "{threads} threads"
-        );
+        let (bytes, calls) = received.into_parts();
+        assert_eq!(bytes, image.encoded_bytes());
+        assert_eq!(calls, 203usize.div_ceil(8), "{threads} threads");
     }
 }
 
@@ -174,16 +189,8 @@ fn a_render_of_rows_alone_hands_on_the_rows_of_the_image() {
     scene.settings.height = 203;
     let (image, image_stats) = render(&scene, RenderControl::default()).unwrap();
     for threads in [1, 2, 7] {
-        let received = std::sync::Mutex::new(Vec::new());
-        let calls = std::sync::atomic::AtomicUsize::new(0);
-        let inside = std::sync::atomic::AtomicBool::new(false);
-        let hook = |rows: &[u8]| {
-            assert!(!inside.swap(true, Ordering::SeqCst), "two calls at once");
-            assert_eq!(rows.len() % (3 * scene.settings.width as usize), 0);
-            received.lock().unwrap().extend_from_slice(rows);
-            calls.fetch_add(1, Ordering::SeqCst);
-            inside.store(false, Ordering::SeqCst);
-        };
+        let received = RowsReceived::default();
+        let hook = |rows: &[u8]| received.take(rows, scene.settings.width);
         let stats = rayon::ThreadPoolBuilder::new()
             .num_threads(threads)
             .build()
@@ -191,8 +198,9 @@ fn a_render_of_rows_alone_hands_on_the_rows_of_the_image() {
             .install(|| render_rows(&scene, RenderControl::default(), &hook))
             .unwrap();
         assert_eq!(stats, image_stats, "{threads} threads");
-        assert_eq!(received.into_inner().unwrap(), image.encoded_bytes());
-        assert_eq!(calls.into_inner(), 203usize.div_ceil(8));
+        let (bytes, calls) = received.into_parts();
+        assert_eq!(bytes, image.encoded_bytes());
+        assert_eq!(calls, 203usize.div_ceil(8));
     }
 }
 
