@@ -177,12 +177,13 @@ pub struct Bvh {
 }
 
 /// A ray prepared for box tests: `f32` origin and reciprocal direction, the latter also
-/// widened for the far sides.
+/// widened for the far sides, and the slack that the origin's rounding calls for.
 #[derive(Clone, Copy, Debug)]
 struct BvhRay {
     origin: [f32; 3],
     inverse_direction: [f32; 3],
     widened_inverse: [f32; 3],
+    slack: f32,
     negative: [bool; 3],
 }
 
@@ -190,17 +191,31 @@ impl BvhRay {
     fn new(ray: &Ray) -> Self {
         let inverse = ray.direction.recip();
         let inverse_f32 = inverse.as_vec3();
+        let origin = ray.origin.as_vec3();
         Self {
-            origin: ray.origin.as_vec3().to_array(),
+            origin: origin.to_array(),
             inverse_direction: inverse_f32.to_array(),
             widened_inverse: (inverse_f32 * WIDEN).to_array(),
+            slack: slack_of(
+                (origin.as_dvec3() - ray.origin).abs() * inverse.abs(),
+                inverse_f32.is_finite_mask(),
+            ),
             // From the reciprocal, not the direction: −0.0 has a reciprocal of −∞.
             negative: [inverse.x < 0.0, inverse.y < 0.0, inverse.z < 0.0],
         }
     }
 
+    /// `t_max` (an `f32` bound on the ray's interval) with the ray's slack added: the bound
+    /// to pass to [`BvhRay::enter`] and to test entry distances against.
+    #[inline(always)]
+    fn far_bound(&self, t_max: f32) -> f32 {
+        // Rounded to nearest: an `f32` no later than the sum is no later than its rounding.
+        t_max + self.slack
+    }
+
     /// The entry distances of the ray into the node's four boxes, and a bit mask of those
-    /// it meets within `(t_min, t_max)` (bit `i`: child `i`).
+    /// it meets within `(t_min, t_max)` (bit `i`: child `i`), where `t_max` is a
+    /// [`BvhRay::far_bound`]. Each exit distance takes the slack too (see [`slack_of`]).
     #[inline(always)]
     fn enter(&self, node: &Node, t_min: f32, t_max: f32) -> (Vec4, u32) {
         let mut near = Vec4::splat(t_min);
@@ -214,7 +229,7 @@ impl BvhRay {
             let inverse = Vec4::splat(self.inverse_direction[axis]);
             let widened = Vec4::splat(self.widened_inverse[axis]);
             let t_low = (low - origin) * inverse;
-            let t_high = (high - origin) * widened;
+            let t_high = times_plus(high - origin, widened, Vec4::splat(self.slack));
             // 0·∞ on a slab boundary is NaN. With the new value first, `max`/`min` keep the
             // old bound for NaN (`f32::max` ignores NaN, and SSE's `maxps` returns its second
             // operand), which leaves that axis unconstrained: conservative.
@@ -223,6 +238,59 @@ impl BvhRay {
         }
         (near, near.cmple(far).bitmask())
     }
+}
+
+/// Twice the most by which rounding a ray's origin to `f32` can move its distances to the
+/// slabs, `2δ` with `δ = max |õ − o|·|1/d|` over the axes, rounded up: how much later than
+/// the rounded origin `õ` says each box's exit (and the interval's end) is taken to be, so
+/// that the box tests keep every box the ray itself meets. `shifts` holds each axis'
+/// `|õ − o|·|1/d|` (exact but for the product's rounding: `õ` is within an `f32` ulp of
+/// `o`), `moving` whether the axis' `1/d` is finite in `f32`.
+///
+/// Why: the distances to the planes `x = p` are `(p − o)/d` for the ray's own origin but
+/// `(p − õ)/d` for the rounded one, which moves them all by `s = (õ − o)/d`. `WIDEN` covers
+/// the rounding of the arithmetic, not this. A box is met when its latest entry is no later
+/// than its earliest exit and the interval's end, and its earliest exit no earlier than the
+/// interval's start; shifting each axis' entry and exit by its own `s`, at most `δ`, moves
+/// those tests by at most `2δ`, so adding `2δ` to the exits and to the interval's end keeps
+/// every box the ray meets. Far from the coordinates' origin `õ − o` is large: a shadow ray
+/// from 1,054 units away was rounded 5.8e-5 up, which moved its entry into a sphere's box
+/// 1.9e-4 later, past the end of its interval, and it missed the sphere.
+///
+/// The exits take it in the instruction of their product where the CPU has FMA, and the
+/// interval's end when that changes, so the test itself is no longer: only the rays'
+/// preparation costs more (raybench, bunny: 1–5 %, BENCHMARKS.md).
+///
+/// An axis the ray does not move along in `f32` (`1/d` infinite) gives no slack: its slab
+/// is all in or all out, and rounding to nearest never moves `o` across an `f32` side,
+/// only onto one, where `0·∞` leaves the axis unconstrained. The factor `1 + 2^-17` covers
+/// the product's rounding and the slab arithmetic's own relative error on `2δ`; the added
+/// `2^-149` (the least `f32`) keeps a nonzero shift from rounding to nothing.
+#[inline(always)]
+fn slack_of(shifts: glam::DVec3, moving: glam::BVec3) -> f32 {
+    let shift = glam::DVec3::select(moving, shifts, glam::DVec3::ZERO).max_element();
+    slack_for(shift)
+}
+
+/// `2·shift`, padded and rounded up to an `f32` as [`slack_of`] says.
+#[inline(always)]
+fn slack_for(shift: f64) -> f32 {
+    const PAD: f64 = 2.0 * (1.0 + 1.0 / 131072.0);
+    const LEAST: f64 = 1.401298464324817e-45;
+    (shift * PAD + LEAST) as f32
+}
+
+/// `a·b + c`: one fused instruction where the CPU has FMA, else a product and a sum (never
+/// a call to `fmaf`). Both are at least the exact `a·b + c` less its own rounding, which is
+/// all the box tests ask of it: an `f32` no later than the exact sum is no later than
+/// either.
+#[inline(always)]
+fn times_plus(a: Vec4, b: Vec4, c: Vec4) -> Vec4 {
+    #[cfg(target_feature = "fma")]
+    let sum = a.mul_add(b, c);
+    #[cfg(not(target_feature = "fma"))]
+    let sum = a * b + c;
+    sum
 }
 
 /// 1 + 2γ(3) for `f32`, by which a ray's far slab distances are widened: it covers the
@@ -312,6 +380,7 @@ struct RayGroup {
     origin: [f32x8; 3],
     inverse_direction: [f32x8; 3],
     widened_inverse: [f32x8; 3],
+    slack: f32x8,
 }
 
 impl RayGroup {
@@ -322,6 +391,8 @@ impl RayGroup {
     fn of(rays: &RayLanes, g: usize) -> (Self, [u8; 3]) {
         let lanes = GROUP * g..GROUP * g + GROUP;
         let mut group = Self::default();
+        // Each lane's `δ` (see [`slack_of`]), the most over the axes.
+        let mut shifts = [0.0f64; GROUP];
         let below_zero = std::array::from_fn(|axis| {
             let origin = &rays.origin[axis][lanes.clone()];
             let direction = &rays.direction[axis][lanes.clone()];
@@ -330,12 +401,20 @@ impl RayGroup {
                 let four: [f64; 4] = std::array::from_fn(|k| inverse[4 * half + k]);
                 f64x4::from(four).simd_lt(f64x4::ZERO).to_bitmask() as u8
             };
+            let rounded: [f32; GROUP] = std::array::from_fn(|k| origin[k] as f32);
+            let inverse_f64 = inverse;
             let inverse = inverse.map(|inverse| inverse as f32);
-            group.origin[axis] = f32x8::from_array(std::array::from_fn(|k| origin[k] as f32));
+            for k in 0..GROUP {
+                let shift = (f64::from(rounded[k]) - origin[k]).abs() * inverse_f64[k].abs();
+                let moving = inverse[k].is_finite();
+                shifts[k] = shifts[k].max(if moving { shift } else { 0.0 });
+            }
+            group.origin[axis] = f32x8::from_array(rounded);
             group.inverse_direction[axis] = f32x8::from_array(inverse);
             group.widened_inverse[axis] = f32x8::from_array(inverse.map(|inverse| inverse * WIDEN));
             negative_half(0) | negative_half(1) << 4
         });
+        group.slack = f32x8::from_array(shifts.map(slack_for));
         (group, below_zero)
     }
 }
@@ -379,6 +458,12 @@ impl BundleRays {
         })
     }
 
+    /// Ray `k`'s `t_max` with its slack added, as [`BvhRay::far_bound`].
+    #[inline(always)]
+    fn far_bound(&self, k: usize, t_max: f32) -> f32 {
+        t_max + self.groups[k / GROUP].slack.as_array()[k % GROUP]
+    }
+
     /// For each of the node's four children, the rays among `mask` whose box tests pass
     /// (bit `k`: ray `k`): [`BvhRay::enter`] in lanes of rays instead of lanes of children.
     #[inline(always)]
@@ -410,7 +495,8 @@ impl BundleRays {
                 let mut far = lanes_of(bounds, g);
                 for axis in 0..3 {
                     let t_low = (low[axis] - group.origin[axis]) * group.inverse_direction[axis];
-                    let t_high = (high[axis] - group.origin[axis]) * group.widened_inverse[axis];
+                    let t_high = (high[axis] - group.origin[axis])
+                        .mul_add(group.widened_inverse[axis], group.slack);
                     near = max_keeping_on_nan(near, t_low);
                     far = min_keeping_on_nan(far, t_high);
                 }
@@ -530,8 +616,10 @@ fn pruning_bound(t: f64) -> f32 {
 }
 
 /// The bundle's intervals as `f32` bounds, one lane per ray: each near end rounded down,
-/// each far end by `far` (lanes past the bundle's rays are empty).
+/// each far end by `far` as a [`BundleRays::far_bound`] (lanes past the bundle's rays are
+/// empty).
 fn bounds_in_lanes(
+    rays: &BundleRays,
     intervals: &[Interval],
     far: impl Fn(f64) -> f32,
 ) -> ([f32; BUNDLE], [f32; BUNDLE]) {
@@ -540,6 +628,11 @@ fn bounds_in_lanes(
     for (k, interval) in intervals.iter().enumerate().take(BUNDLE) {
         near_ends[k] = down(interval.min);
         far_ends[k] = far(interval.max);
+    }
+    for (g, group) in rays.groups.iter().enumerate() {
+        // Rounded to nearest, as in `BvhRay::far_bound`.
+        let padded = lanes_of(&far_ends, g) + group.slack;
+        far_ends[GROUP * g..GROUP * g + GROUP].copy_from_slice(&padded.to_array());
     }
     (near_ends, far_ends)
 }
@@ -758,7 +851,7 @@ impl Bvh {
         let bvh_ray = BvhRay::new(ray);
         let mut range = interval;
         let t_min = down(range.min);
-        let mut t_max = pruning_bound(range.max);
+        let mut t_max = bvh_ray.far_bound(pruning_bound(range.max));
         let mut closest = None;
         let mut stack: Stack = Stack::new();
         let mut visit = Visit {
@@ -772,7 +865,7 @@ impl Bvh {
                 for primitive in first..first + visit.count as usize {
                     if let Some(t) = intersect(primitive, tie_breaking(range, closest, primitive)) {
                         range.max = t;
-                        t_max = pruning_bound(t);
+                        t_max = bvh_ray.far_bound(pruning_bound(t));
                         closest = Some((primitive, t));
                     }
                 }
@@ -886,7 +979,7 @@ impl Bvh {
             ray.range = interval;
         }
         // Each ray's bounds as `f32`, in lanes: the near end and the pruning bound.
-        let (t_min, mut bounds) = bounds_in_lanes(&intervals[..len], pruning_bound);
+        let (t_min, mut bounds) = bounds_in_lanes(rays, &intervals[..len], pruning_bound);
         let all = first_bits(len);
         // A node and the rays that go there.
         let mut stack: Stack<(u32, u64), 48> = Stack::new();
@@ -921,7 +1014,7 @@ impl Bvh {
                 while each != 0 {
                     let k = each.trailing_zeros() as usize;
                     each &= each - 1;
-                    bounds[k] = pruning_bound(so_far[k].range.max);
+                    bounds[k] = rays.far_bound(k, pruning_bound(so_far[k].range.max));
                 }
             }
             // The farthest inner child goes on the stack first, the nearest is next.
@@ -971,7 +1064,7 @@ impl Bvh {
         if self.nodes.is_empty() || all == 0 {
             return 0;
         }
-        let (t_min, t_max) = bounds_in_lanes(intervals, up);
+        let (t_min, t_max) = bounds_in_lanes(rays, intervals, up);
         let mut blocked = 0u64;
         // A node and the rays that go there.
         let mut stack: Stack<(u32, u64), 48> = Stack::new();
@@ -1029,7 +1122,7 @@ impl Bvh {
             return false;
         }
         let bvh_ray = BvhRay::new(ray);
-        let (t_min, t_max) = (down(interval.min), up(interval.max));
+        let (t_min, t_max) = (down(interval.min), bvh_ray.far_bound(up(interval.max)));
         let mut stack: Stack = Stack::new();
         let mut node = &self.nodes[0];
         loop {
@@ -1916,6 +2009,78 @@ mod tests {
             box_hit(&boxes[order[i] as usize], &ray, range)
         });
         assert_eq!(hit.map(|(p, t)| (order[p], t)), Some((9, 1.0)));
+    }
+
+    /// Whether each of the four walks, one ray and bundle, closest and any, keeps the one
+    /// box of `boxes` for `ray` within `interval`.
+    fn every_walk_keeps_the_box(boxes: &[Aabb; 1], ray: &Ray, interval: Interval) {
+        let (bvh, _) = Bvh::build(boxes);
+        let hit = |range| box_hit(&boxes[0], ray, range);
+        assert!(hit(interval).is_some(), "the ray meets the box");
+        assert!(bvh.any_hit(ray, interval, |_, _| true), "one ray, any hit");
+        assert!(
+            bvh.closest_hit(ray, interval, |_, range| hit(range))
+                .is_some(),
+            "one ray, closest hit"
+        );
+        let bundle = BundleRays::new(&[*ray]).expect("one ray is a bundle");
+        let blocked = bvh.any_hits(&bundle, &[interval], |_, rays, _| rays);
+        assert_eq!(blocked, 1, "bundle, any hit");
+        let mut closest = [None];
+        bvh.closest_hits(
+            Entry::ROOT,
+            &bundle,
+            &[interval],
+            &mut closest,
+            |rays, _, so_far| {
+                if rays & 1 != 0
+                    && let Some(t) = hit(so_far[0].interval_for(0))
+                {
+                    so_far[0].take(0, t);
+                }
+            },
+        );
+        assert!(closest[0].is_some(), "bundle, closest hit");
+    }
+
+    #[test]
+    fn a_ray_from_far_away_still_finds_a_box_it_enters_at_the_end_of_its_interval() {
+        // Found by `tests/packets.rs`: a shadow ray from a far point of a plane, towards a
+        // light on a sphere's surface, meets the sphere's box 3.8e-6 before its interval
+        // ends. Its origin's x, 1054.2037990048716, is 5.8e-5 below the nearest `f32`:
+        // rounded to nearest, the origin puts the box's near side 1.9e-4 later along the
+        // ray, past the end, and the box was missed.
+        let center = Vec3::new(-0.3588495868216636, 0.22346570113188008, 1.1945110118844777);
+        let radius = Vec3::splat(0.18640447524204978);
+        let boxes = [Aabb {
+            min: center - radius,
+            max: center + radius,
+        }];
+        let ray = Ray::new(
+            Vec3::new(1054.2037990048716, 12.624263838727039, -3207.574276993487),
+            Vec3::new(
+                -0.31216895650439974,
+                -0.0036715048746740007,
+                0.950019506456004,
+            ),
+        );
+        every_walk_keeps_the_box(&boxes, &ray, Interval::new(0.0, 3377.581989960286));
+    }
+
+    #[test]
+    fn a_ray_from_far_away_still_finds_a_box_whose_corner_it_clips() {
+        // The ray x + y = 1000 + 1e-5 (z = 0) clips the corner (1000, 0) of the box
+        // [1000, 1001] × [0, 1] × [−1, 1], inside it for 1e-5 of x. Its origin's
+        // x = 1000.250025 rounds to 1000.25: the rounded ray, x + y = 999.999985, passes
+        // outside the corner, entering by y (at x = 1000 − 1.5e-5) after leaving by x.
+        let boxes = [Aabb {
+            min: Vec3::new(1000.0, 0.0, -1.0),
+            max: Vec3::new(1001.0, 1.0, 1.0),
+        }];
+        let origin = Vec3::new(1000.250025, -0.250015, 0.0);
+        assert_eq!(origin.x as f32, 1000.25);
+        let ray = Ray::new(origin, Vec3::new(-1.0, 1.0, 0.0).normalize());
+        every_walk_keeps_the_box(&boxes, &ray, Interval::new(0.0, 10.0));
     }
 
     #[test]
