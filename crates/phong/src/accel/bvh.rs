@@ -18,7 +18,7 @@ use std::ops::Range;
 
 use arrayvec::ArrayVec;
 use glam::{Vec3A, Vec4};
-use wide::{f32x8, f64x4};
+use wide::{f32x8, f64x4, u32x8};
 
 use crate::math::{Aabb, Interval, Ray, Vec3};
 
@@ -183,6 +183,33 @@ struct BvhRay {
     origin: [f32; 3],
     inverse_direction: [f32; 3],
     widened_inverse: [f32; 3],
+    /// `2δ`, with `δ` at least `max |õ − o|·|1/d|` over the axes: how much later than the
+    /// rounded origin `õ` says each box's exit (and the interval's end) is taken to be, so
+    /// that the box tests keep every box the ray itself meets.
+    ///
+    /// Why: the distances to the planes `x = p` are `(p − o)/d` for the ray's own origin
+    /// but `(p − õ)/d` for the rounded one, which moves them all by `s = (õ − o)/d`.
+    /// `WIDEN` covers the rounding of the arithmetic, not this. A box is met when its latest
+    /// entry is no later than its earliest exit and the interval's end, and its earliest
+    /// exit no earlier than the interval's start; shifting each axis' entry and exit by its
+    /// own `s`, at most `δ`, moves those tests by at most `2δ`, so adding `2δ` to the exits
+    /// and to the interval's end keeps every box the ray meets. Far from the coordinates'
+    /// origin `õ − o` is large: a shadow ray from 1,054 units away was rounded 5.8e-5 up,
+    /// which moved its entry into a sphere's box 1.9e-4 later, past the end of its
+    /// interval, and it missed the sphere.
+    ///
+    /// `|õ − o|` is bounded by half the spacing of `f32`s at `õ` ([`rounding_bound`]),
+    /// found from `õ` alone in `f32`, eight lanes at a time in a bundle. An axis the ray does
+    /// not move along in `f32` (`1/d` infinite) adds nothing: its slab is all in or all out,
+    /// and rounding to nearest never moves `o` across an `f32` side, only onto one, where
+    /// `0·∞` leaves the axis unconstrained. The bound and `δ` are at least
+    /// `f32::MIN_POSITIVE`, never subnormal: arithmetic on a subnormal takes a microcode
+    /// assist (with a least bound of `2^-149`, the bunny's primary rays, from a camera at
+    /// `x = 0`, were 22 % slower for the one subnormal product each).
+    ///
+    /// The exits take it in the instruction of their product where the CPU has FMA, and
+    /// the interval's end when that changes, so the test itself is no longer; preparing the
+    /// rays costs a few instructions more (BENCHMARKS.md).
     slack: f32,
     negative: [bool; 3],
 }
@@ -196,10 +223,14 @@ impl BvhRay {
             origin: origin.to_array(),
             inverse_direction: inverse_f32.to_array(),
             widened_inverse: (inverse_f32 * WIDEN).to_array(),
-            slack: slack_of(
-                (origin.as_dvec3() - ray.origin).abs() * inverse.abs(),
-                inverse_f32.is_finite_mask(),
-            ),
+            slack: (0..3)
+                .map(|axis| {
+                    let inverse = inverse_f32[axis];
+                    let shift = rounding_bound(origin[axis]) * inverse.abs();
+                    if inverse.is_finite() { shift } else { 0.0 }
+                })
+                .fold(f32::MIN_POSITIVE, f32::max)
+                * SLACK_PAD,
             // From the reciprocal, not the direction: −0.0 has a reciprocal of −∞.
             negative: [inverse.x < 0.0, inverse.y < 0.0, inverse.z < 0.0],
         }
@@ -215,7 +246,8 @@ impl BvhRay {
 
     /// The entry distances of the ray into the node's four boxes, and a bit mask of those
     /// it meets within `(t_min, t_max)` (bit `i`: child `i`), where `t_max` is a
-    /// [`BvhRay::far_bound`]. Each exit distance takes the slack too (see [`slack_of`]).
+    /// [`BvhRay::far_bound`]. Each exit distance takes the slack too (see
+    /// [`BvhRay::slack`]).
     #[inline(always)]
     fn enter(&self, node: &Node, t_min: f32, t_max: f32) -> (Vec4, u32) {
         let mut near = Vec4::splat(t_min);
@@ -240,45 +272,32 @@ impl BvhRay {
     }
 }
 
-/// Twice the most by which rounding a ray's origin to `f32` can move its distances to the
-/// slabs, `2δ` with `δ = max |õ − o|·|1/d|` over the axes, rounded up: how much later than
-/// the rounded origin `õ` says each box's exit (and the interval's end) is taken to be, so
-/// that the box tests keep every box the ray itself meets. `shifts` holds each axis'
-/// `|õ − o|·|1/d|` (exact but for the product's rounding: `õ` is within an `f32` ulp of
-/// `o`), `moving` whether the axis' `1/d` is finite in `f32`.
-///
-/// Why: the distances to the planes `x = p` are `(p − o)/d` for the ray's own origin but
-/// `(p − õ)/d` for the rounded one, which moves them all by `s = (õ − o)/d`. `WIDEN` covers
-/// the rounding of the arithmetic, not this. A box is met when its latest entry is no later
-/// than its earliest exit and the interval's end, and its earliest exit no earlier than the
-/// interval's start; shifting each axis' entry and exit by its own `s`, at most `δ`, moves
-/// those tests by at most `2δ`, so adding `2δ` to the exits and to the interval's end keeps
-/// every box the ray meets. Far from the coordinates' origin `õ − o` is large: a shadow ray
-/// from 1,054 units away was rounded 5.8e-5 up, which moved its entry into a sphere's box
-/// 1.9e-4 later, past the end of its interval, and it missed the sphere.
-///
-/// The exits take it in the instruction of their product where the CPU has FMA, and the
-/// interval's end when that changes, so the test itself is no longer: only the rays'
-/// preparation costs more (raybench, bunny: 1–5 %, BENCHMARKS.md).
-///
-/// An axis the ray does not move along in `f32` (`1/d` infinite) gives no slack: its slab
-/// is all in or all out, and rounding to nearest never moves `o` across an `f32` side,
-/// only onto one, where `0·∞` leaves the axis unconstrained. The factor `1 + 2^-17` covers
-/// the product's rounding and the slab arithmetic's own relative error on `2δ`; the added
-/// `2^-149` (the least `f32`) keeps a nonzero shift from rounding to nothing.
+/// `2·(1 + 2^-17)`: twice `δ`, padded for the rounding of `1/d` and of `δ`'s two products,
+/// and for the slab arithmetic's own relative error on it (see [`BvhRay::slack`]).
+const SLACK_PAD: f32 = 2.0 * (1.0 + 1.0 / 131072.0);
+
+/// At least `|õ − o|` for any `f64` `o` that rounds to the `f32` `rounded` = `õ`: half the
+/// spacing of `f32`s above `|õ|`, `2^(E − 24)` for `|õ|` in `[2^E, 2^(E + 1))` (below a
+/// power of two the spacing halves, so the bound holds on both sides), and at least
+/// `f32::MIN_POSITIVE`, which also covers the subnormals (spacing `2^-149`).
 #[inline(always)]
-fn slack_of(shifts: glam::DVec3, moving: glam::BVec3) -> f32 {
-    let shift = glam::DVec3::select(moving, shifts, glam::DVec3::ZERO).max_element();
-    slack_for(shift)
+fn rounding_bound(rounded: f32) -> f32 {
+    let power_of_two = f32::from_bits(rounded.to_bits() & EXPONENT_BITS);
+    (power_of_two * HALF_SPACING).max(LEAST_F32)
 }
 
-/// `2·shift`, padded and rounded up to an `f32` as [`slack_of`] says.
+/// [`rounding_bound`] for eight values at once, with the same operations.
 #[inline(always)]
-fn slack_for(shift: f64) -> f32 {
-    const PAD: f64 = 2.0 * (1.0 + 1.0 / 131072.0);
-    const LEAST: f64 = 1.401298464324817e-45;
-    (shift * PAD + LEAST) as f32
+fn rounding_bounds(rounded: f32x8) -> f32x8 {
+    let power_of_two = f32x8::from_bits(rounded.to_bits() & u32x8::splat(EXPONENT_BITS));
+    (power_of_two * f32x8::splat(HALF_SPACING)).max(f32x8::splat(LEAST_F32))
 }
+
+const EXPONENT_BITS: u32 = 0x7F80_0000;
+/// `2^-24`: half an `f32`'s spacing, relative to the power of two below it.
+const HALF_SPACING: f32 = 1.0 / 16_777_216.0;
+/// The least bound: the least normal `f32`.
+const LEAST_F32: f32 = f32::MIN_POSITIVE;
 
 /// `a·b + c`: one fused instruction where the CPU has FMA, else a product and a sum (never
 /// a call to `fmaf`). Both are at least the exact `a·b + c` less its own rounding, which is
@@ -391,8 +410,8 @@ impl RayGroup {
     fn of(rays: &RayLanes, g: usize) -> (Self, [u8; 3]) {
         let lanes = GROUP * g..GROUP * g + GROUP;
         let mut group = Self::default();
-        // Each lane's `δ` (see [`slack_of`]), the most over the axes.
-        let mut shifts = [0.0f64; GROUP];
+        // Each lane's `δ` (see [`BvhRay::slack`]), the most over the axes.
+        let mut shifts = f32x8::splat(f32::MIN_POSITIVE);
         let below_zero = std::array::from_fn(|axis| {
             let origin = &rays.origin[axis][lanes.clone()];
             let direction = &rays.direction[axis][lanes.clone()];
@@ -401,20 +420,16 @@ impl RayGroup {
                 let four: [f64; 4] = std::array::from_fn(|k| inverse[4 * half + k]);
                 f64x4::from(four).simd_lt(f64x4::ZERO).to_bitmask() as u8
             };
-            let rounded: [f32; GROUP] = std::array::from_fn(|k| origin[k] as f32);
-            let inverse_f64 = inverse;
-            let inverse = inverse.map(|inverse| inverse as f32);
-            for k in 0..GROUP {
-                let shift = (f64::from(rounded[k]) - origin[k]).abs() * inverse_f64[k].abs();
-                let moving = inverse[k].is_finite();
-                shifts[k] = shifts[k].max(if moving { shift } else { 0.0 });
-            }
-            group.origin[axis] = f32x8::from_array(rounded);
-            group.inverse_direction[axis] = f32x8::from_array(inverse);
-            group.widened_inverse[axis] = f32x8::from_array(inverse.map(|inverse| inverse * WIDEN));
+            let rounded = f32x8::from_array(std::array::from_fn(|k| origin[k] as f32));
+            let inverse = f32x8::from_array(inverse.map(|inverse| inverse as f32));
+            let shift = rounding_bounds(rounded) * inverse.abs();
+            shifts = shifts.max(inverse.is_finite().select(shift, f32x8::ZERO));
+            group.origin[axis] = rounded;
+            group.inverse_direction[axis] = inverse;
+            group.widened_inverse[axis] = inverse * f32x8::splat(WIDEN);
             negative_half(0) | negative_half(1) << 4
         });
-        group.slack = f32x8::from_array(shifts.map(slack_for));
+        group.slack = shifts * f32x8::splat(SLACK_PAD);
         (group, below_zero)
     }
 }
@@ -1905,6 +1920,19 @@ mod tests {
         #[test]
         fn rounding_to_f32_outward_brackets_any_distance_along_a_ray(t in -1e6f64..1e6) {
             assert_rounds_outward(t);
+        }
+
+        #[test]
+        fn the_rounding_bound_covers_the_rounding_of_any_value(bits in proptest::num::u64::ANY) {
+            let x = f64::from_bits(bits);
+            let rounded = x as f32;
+            if rounded.is_finite() {
+                let bound = rounding_bound(rounded);
+                assert!((f64::from(rounded) - x).abs() <= f64::from(bound), "{x:e}: {bound:e}");
+                assert!(bound.is_normal());
+                let lanes = rounding_bounds(f32x8::splat(rounded)).to_array();
+                assert!(lanes.iter().all(|lane| lane.to_bits() == bound.to_bits()));
+            }
         }
     }
 
