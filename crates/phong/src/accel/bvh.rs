@@ -204,8 +204,8 @@ struct BvhRay {
     /// and rounding to nearest never moves `o` across an `f32` side, only onto one, where
     /// `0·∞` leaves the axis unconstrained. The bound and `δ` are at least
     /// `f32::MIN_POSITIVE`, never subnormal: arithmetic on a subnormal takes a microcode
-    /// assist (with a least bound of `2^-149`, the bunny's primary rays, from a camera at
-    /// `x = 0`, were 22 % slower for the one subnormal product each).
+    /// assist (with a least bound of `2^-149`, the bunny's primary rays one at a time, from a
+    /// camera at `x = 0`, were 19–22 % slower for the one subnormal product each).
     ///
     /// The exits take it in the instruction of their product where the CPU has FMA, and
     /// the interval's end when that changes, so the test itself is no longer; preparing the
@@ -300,9 +300,9 @@ const HALF_SPACING: f32 = 1.0 / 16_777_216.0;
 const LEAST_F32: f32 = f32::MIN_POSITIVE;
 
 /// `a·b + c`: one fused instruction where the CPU has FMA, else a product and a sum (never
-/// a call to `fmaf`). Both are at least the exact `a·b + c` less its own rounding, which is
-/// all the box tests ask of it: an `f32` no later than the exact sum is no later than
-/// either.
+/// a call to `fmaf`). Either keeps the box tests conservative: `WIDEN` allows for the
+/// product's rounding (which the fused form skips), and an `f32` no later than the exact sum
+/// is no later than the sum rounded to nearest.
 #[inline(always)]
 fn times_plus(a: Vec4, b: Vec4, c: Vec4) -> Vec4 {
     #[cfg(target_feature = "fma")]
