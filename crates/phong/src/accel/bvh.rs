@@ -2039,8 +2039,8 @@ mod tests {
         assert_eq!(hit.map(|(p, t)| (order[p], t)), Some((9, 1.0)));
     }
 
-    /// Whether each of the four walks, one ray and bundle, closest and any, keeps the one
-    /// box of `boxes` for `ray` within `interval`.
+    /// Asserts that `ray` meets the one box of `boxes` within `interval`, and that each of
+    /// the four walks (one ray and bundle, closest and any hit) keeps it.
     fn every_walk_keeps_the_box(boxes: &[Aabb; 1], ray: &Ray, interval: Interval) {
         let (bvh, _) = Bvh::build(boxes);
         let hit = |range| box_hit(&boxes[0], ray, range);
