@@ -5,12 +5,14 @@
 #
 # For each scene of the project's shared/bench folder: `raybench --export` writes the scene's
 # triangles, its planes and its primary and shadow rays (one per pixel centre, 1920×1080, and
-# one from each hit towards each light, with phong's offset), then N rounds alternate one run
-# of raybench and one of the Embree caster (caster.cpp, built here with g++), each tracing
-# every kind of ray three times and keeping its best time, on 2 threads. The medians of the
-# rounds are printed, with the median of each round's ratio (phong and Embree measured a few
-# seconds apart, so that the machine's changes of speed fall on both), and the raw numbers
-# go to target/bench/rays.tsv.
+# one from each hit towards each light, with phong's offset), then N rounds (default 15)
+# alternate one run of raybench and one of the Embree caster (caster.cpp, built here with
+# g++; odd rounds phong first, even rounds Embree first), each tracing every kind of ray
+# three times and keeping its best time, on 2 threads. The medians of the rounds are
+# printed, with the median of each round's ratio (phong and Embree measured a few seconds
+# apart, so that the machine's changes of speed fall on both), and the raw numbers go to
+# target/bench/rays.tsv. (15 rounds, not 5 as until session 24: one round's ratio of the
+# shadow rays ranged from 0.74 to 1.42 within one run.)
 #
 # Embree traces the scene as phong does (a plane becomes a square of two triangles, 2000 units
 # a side) and, in a second run of the caster per round, the mesh alone: the ground's rays then
@@ -22,7 +24,7 @@ set -euo pipefail
 export LC_ALL=C
 
 which_scenes=all
-rounds=5
+rounds=15
 while (($#)); do
     case "$1" in
     bunny | dragon | all) which_scenes=$1 ;;
@@ -78,8 +80,15 @@ for scene in "${scenes[@]}"; do
     for f in triangles.f32 primary.f32 shadow.f32 shadow_bundles.u32; do ln -s "$rays/$f" "$rays-mesh/$f"; done
     : >"$rays-mesh/planes.f32"
     for ((round = 1; round <= rounds; round++)); do
-        "$raybench" "$scratch/$scene.toml" --repeat 3 >"$scratch/phong.txt"
-        "$caster" "$rays" --repeat 3 >"$scratch/embree.txt"
+        # Odd rounds run phong first, even rounds Embree first, so that a change of the
+        # machine's speed that follows a run's load does not always fall on the same one.
+        if ((round % 2 == 1)); then
+            "$raybench" "$scratch/$scene.toml" --repeat 3 >"$scratch/phong.txt"
+            "$caster" "$rays" --repeat 3 >"$scratch/embree.txt"
+        else
+            "$caster" "$rays" --repeat 3 >"$scratch/embree.txt"
+            "$raybench" "$scratch/$scene.toml" --repeat 3 >"$scratch/phong.txt"
+        fi
         "$caster" "$rays-mesh" --repeat 3 >"$scratch/embree-mesh.txt"
         for kind in primary shadow; do
             printf '%s\t%d\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$scene" "$round" "$kind" \
