@@ -2,7 +2,10 @@
 // `raybench --export DIR` wrote (see README.md for the files), on the same triangles, on
 // the same number of threads, single rays and 4 × 4 packets.
 //
-//   caster DIR [--threads N] [--repeat K]
+//   caster DIR [--threads N] [--repeat K] [--config S]
+//
+// `--config` is Embree's device configuration string (`rtcNewDevice`), for instance
+// `isa=avx2` to trace with Embree's AVX2 kernels where the CPU has AVX-512 as well.
 //
 // Each kind of ray is traced K times and the best time is printed, as raybench prints its
 // own. A plane of the scene becomes a square of two triangles, 2000 units a side, around
@@ -97,15 +100,17 @@ double best_of(int repeat, const std::function<void()>& run) {
 
 int main(int argc, char** argv) {
     if (argc < 2) {
-        std::fprintf(stderr, "usage: caster DIR [--threads N] [--repeat K]\n");
+        std::fprintf(stderr, "usage: caster DIR [--threads N] [--repeat K] [--config S]\n");
         return 2;
     }
     const std::string dir = argv[1];
     int threads = 2;
     int repeat = 5;
+    const char* config = nullptr;
     for (int i = 2; i + 1 < argc; i += 2) {
         if (std::strcmp(argv[i], "--threads") == 0) threads = std::atoi(argv[i + 1]);
         if (std::strcmp(argv[i], "--repeat") == 0) repeat = std::atoi(argv[i + 1]);
+        if (std::strcmp(argv[i], "--config") == 0) config = argv[i + 1];
     }
 
     std::vector<float> corners = read_all<float>(dir + "/triangles.f32");
@@ -130,7 +135,7 @@ int main(int argc, char** argv) {
     }
     const size_t triangles = corners.size() / 9;
 
-    RTCDevice device = rtcNewDevice(nullptr);
+    RTCDevice device = rtcNewDevice(config);
     const auto build_start = std::chrono::steady_clock::now();
     RTCScene scene = rtcNewScene(device);
     RTCGeometry geometry = rtcNewGeometry(device, RTC_GEOMETRY_TYPE_TRIANGLE);

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Rays per second, phong against Intel Embree 3 in the same run, on the very same rays.
 #
-#     bench/embree/run.sh [bunny|dragon|all] [--rounds N]
+#     bench/embree/run.sh [bunny|dragon|all] [--rounds N] [--embree-config S]
 #
 # For each scene of the project's shared/bench folder: `raybench --export` writes the scene's
 # triangles, its planes and its primary and shadow rays (one per pixel centre, 1920×1080, and
@@ -14,6 +14,10 @@
 # target/bench/rays.tsv. (15 rounds, not 5 as until session 24: one round's ratio of the
 # shadow rays ranged from 0.74 to 1.42 within one run.)
 #
+# `--embree-config S` hands Embree the device configuration S (`rtcNewDevice`): for
+# instance `isa=avx2`, to compare phong's AVX2 code with Embree's AVX2 kernels on a CPU where
+# Embree would pick its AVX-512 ones (the line Embree prints says which packets are native).
+#
 # Embree traces the scene as phong does (a plane becomes a square of two triangles, 2000 units
 # a side) and, in a second run of the caster per round, the mesh alone: the ground's rays then
 # cost Embree nothing, which favours Embree.
@@ -25,6 +29,7 @@ export LC_ALL=C
 
 which_scenes=all
 rounds=15
+embree_config=()
 while (($#)); do
     case "$1" in
     bunny | dragon | all) which_scenes=$1 ;;
@@ -32,8 +37,12 @@ while (($#)); do
         rounds=${2:?--rounds needs a number}
         shift
         ;;
+    --embree-config)
+        embree_config=(--config "${2:?--embree-config needs a configuration string}")
+        shift
+        ;;
     *)
-        echo "usage: bench/embree/run.sh [bunny|dragon|all] [--rounds N]" >&2
+        echo "usage: bench/embree/run.sh [bunny|dragon|all] [--rounds N] [--embree-config S]" >&2
         exit 2
         ;;
     esac
@@ -84,12 +93,12 @@ for scene in "${scenes[@]}"; do
         # machine's speed that follows a run's load does not always fall on the same one.
         if ((round % 2 == 1)); then
             "$raybench" "$scratch/$scene.toml" --repeat 3 >"$scratch/phong.txt"
-            "$caster" "$rays" --repeat 3 >"$scratch/embree.txt"
+            "$caster" "$rays" --repeat 3 "${embree_config[@]}" >"$scratch/embree.txt"
         else
-            "$caster" "$rays" --repeat 3 >"$scratch/embree.txt"
+            "$caster" "$rays" --repeat 3 "${embree_config[@]}" >"$scratch/embree.txt"
             "$raybench" "$scratch/$scene.toml" --repeat 3 >"$scratch/phong.txt"
         fi
-        "$caster" "$rays-mesh" --repeat 3 >"$scratch/embree-mesh.txt"
+        "$caster" "$rays-mesh" --repeat 3 "${embree_config[@]}" >"$scratch/embree-mesh.txt"
         for kind in primary shadow; do
             printf '%s\t%d\t%s\t%s\t%s\t%s\t%s\t%s\t%s\n' "$scene" "$round" "$kind" \
                 "$(rate "$scratch/phong.txt" "$kind, bundles")" "$(rate "$scratch/phong.txt" "$kind: ")" \
