@@ -7,7 +7,9 @@
 //! runs `K` times (default 5) on a rayon pool of `N` threads (default 2); the median and the
 //! spread (fastest, slowest) are printed, since a shared machine is noisy. "normals" is the
 //! difference between the Phong and the flat mesh builds (the vertex normals and their
-//! per-triangle data); "BVH" times `Bvh::build` over the triangles' boxes alone.
+//! per-triangle data); "BVH" times `Bvh::build` over the triangles' boxes alone, in the file's
+//! order (in the mesh's order, which is the BVH's, every partition would find its primitives
+//! already in place).
 
 use std::path::PathBuf;
 use std::time::Instant;
@@ -16,7 +18,7 @@ use phong::accel::Bvh;
 use phong::geometry::Transform;
 use phong::geometry::mesh::{Mesh, MeshShading};
 use phong::io::mesh_file::load_mesh;
-use phong::math::Aabb;
+use phong::math::{Aabb, Vec3};
 
 fn main() {
     let mut args = std::env::args().skip(1);
@@ -70,7 +72,7 @@ impl std::fmt::Display for Spread {
     fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
         write!(
             f,
-            "{:7.3} s  ({:.3} … {:.3})",
+            "{:8.4} s  ({:.4} … {:.4})",
             self.median, self.fastest, self.slowest
         )
     }
@@ -88,10 +90,19 @@ fn run(path: &std::path::Path, repeat: usize) {
     };
     let (flat, _) = timed(repeat, build(MeshShading::Flat));
     let (phong, mesh) = timed(repeat, build(MeshShading::Phong));
-    let boxes: Vec<Aabb> = (0..mesh.triangle_count())
-        .map(|t| {
-            let [p0, p1, p2] = mesh.corners(t);
-            Aabb::EMPTY.including(p0).including(p1).including(p2)
+    // In the file's order: the mesh's own is the BVH's, whose partitions are already made.
+    let corner = |i: u32| {
+        let [x, y, z] = data.positions[i as usize].map(f64::from);
+        Vec3::new(x, y, z)
+    };
+    let boxes: Vec<Aabb> = data
+        .position_indices
+        .iter()
+        .map(|&[i0, i1, i2]| {
+            Aabb::EMPTY
+                .including(corner(i0))
+                .including(corner(i1))
+                .including(corner(i2))
         })
         .collect();
     let (bvh, _) = timed(repeat, || Bvh::build(&boxes));
@@ -106,7 +117,7 @@ fn run(path: &std::path::Path, repeat: usize) {
     println!("Mesh::build, flat       {flat}");
     println!("Mesh::build, phong      {phong}");
     println!(
-        "  normals (phong − flat) {:7.3} s",
+        "  normals (phong − flat) {:8.4} s",
         phong.median - flat.median
     );
     println!("Bvh::build alone        {bvh}");
