@@ -38,6 +38,9 @@ const PARALLEL_THRESHOLD: usize = 1024;
 /// Above this many primitives a node's binning pass is split between threads.
 #[cfg(feature = "parallel")]
 const PARALLEL_BINNING: usize = 1 << 16;
+/// Parts of up to this many primitives are partitioned through a scratch array (28 bytes
+/// each: 112 KiB, below glibc's threshold for an allocation of its own).
+const SCRATCH_ITEMS: usize = 4096;
 /// The cost of visiting a node relative to one primitive test, for the SAH. Measured with
 /// callgrind on icospheres: 2 and 3 give smaller trees (27 and 22 bytes per triangle instead
 /// of 35) but 9 % and 19 % more instructions per ray.
@@ -1210,7 +1213,7 @@ where
 /// A primitive as the builder moves it: its box and its index in the caller's numbering,
 /// kept together so that the binning and partition passes read memory in order instead of
 /// gathering boxes through an index array.
-#[derive(Clone, Copy, Debug)]
+#[derive(Clone, Copy, Debug, Default)]
 struct Item {
     min: [f32; 3],
     max: [f32; 3],
@@ -1242,6 +1245,7 @@ impl Item {
 struct Piece {
     nodes: Vec<Node>,
     placed: Vec<u8>,
+    scratch: Vec<Item>,
 }
 
 impl Piece {
@@ -1517,8 +1521,9 @@ impl Builder {
     ///
     /// One pass over the primitives both partitions them and sorts each into its child's
     /// bins (the children's binnings depend only on their bounds, which the parent's bins
-    /// gave), so every level of the tree costs one pass, not two.
-    fn open(&self, items: &mut [Item], part: &Part) -> (Part, Part) {
+    /// gave), so every level of the tree costs one pass, not two; a part small enough for
+    /// the `scratch` is binned right after its partition, while it is in the cache.
+    fn open(&self, items: &mut [Item], part: &Part, scratch: &mut Vec<Item>) -> (Part, Part) {
         let split = part.split.expect("only split parts are opened");
         let task = &part.task;
         let left_task = Task {
@@ -1546,10 +1551,10 @@ impl Builder {
         let len = |plan: Plan| plan.binning().map_or(0, |b| b.len);
         match len(left_plan).max(len(right_plan)) {
             // Two leaves (most opened parts are near the bottom): no bins to fill.
-            0 => self.open_with::<0>(items, &binning, last, &split, sides),
-            1..=4 => self.open_with::<4>(items, &binning, last, &split, sides),
-            5..=8 => self.open_with::<8>(items, &binning, last, &split, sides),
-            _ => self.open_with::<BINS>(items, &binning, last, &split, sides),
+            0 => self.open_with::<0>(items, &binning, last, &split, sides, scratch),
+            1..=4 => self.open_with::<4>(items, &binning, last, &split, sides, scratch),
+            5..=8 => self.open_with::<8>(items, &binning, last, &split, sides, scratch),
+            _ => self.open_with::<BINS>(items, &binning, last, &split, sides, scratch),
         }
     }
 
@@ -1563,6 +1568,7 @@ impl Builder {
         last: usize,
         split: &Split,
         sides: [(Task, Plan); 2],
+        scratch: &mut Vec<Item>,
     ) -> (Part, Part) {
         let [(left_task, left_plan), (right_task, right_plan)] = sides;
         let (left, right) = (left_plan.binning(), right_plan.binning());
@@ -1586,6 +1592,7 @@ impl Builder {
             let largest = split.left.centroids.max[axis];
             partition(
                 items,
+                scratch,
                 |item| item.min[axis] + item.max[axis] <= largest,
                 &mut to_left,
                 &mut to_right,
@@ -1593,6 +1600,7 @@ impl Builder {
         } else {
             partition(
                 items,
+                scratch,
                 |item| binning.of(item) <= last,
                 &mut to_left,
                 &mut to_right,
@@ -1636,7 +1644,11 @@ impl Builder {
             let Some(i) = widest else { break };
             let opened = &children[i];
             let start = opened.task.first - base;
-            let (left, right) = self.open(&mut items[start..start + opened.count], opened);
+            let (left, right) = self.open(
+                &mut items[start..start + opened.count],
+                opened,
+                &mut piece.scratch,
+            );
             children[i] = left;
             children.push(right);
         }
@@ -1813,10 +1825,51 @@ fn bin_one(items: &[Item]) -> Bin {
     })
 }
 
-/// Moves the elements for which `left` holds to the front (Hoare's scheme); returns how
-/// many there are. Each element is passed once, when its side is known, to `to_left` or
+/// Moves the elements for which `left` holds to the front; returns how many there are. Each
+/// element is then passed once to `to_left` or `to_right`, by its side.
+///
+/// Up to [`SCRATCH_ITEMS`] elements are dealt out through `scratch`, the left ones from its
+/// front and the right ones from its back, with no branch on the side: where the sides of
+/// neighbouring elements are random (the upper levels of the tree), a branch on each would
+/// be mispredicted about every other time. The left side keeps its order and the right side
+/// comes out reversed. Larger parts are partitioned in place ([`partition_in_place`]), so
+/// that the scratch stays small: the dragon's root alone would need 24 MB.
+fn partition<T: Copy + Default>(
+    items: &mut [T],
+    scratch: &mut Vec<T>,
+    left: impl Fn(&T) -> bool,
+    mut to_left: impl FnMut(&T),
+    mut to_right: impl FnMut(&T),
+) -> usize {
+    let n = items.len();
+    if n > SCRATCH_ITEMS {
+        return partition_in_place(items, left, to_left, to_right);
+    }
+    if scratch.len() < n {
+        scratch.resize(n, T::default());
+    }
+    let scratch = &mut scratch[..n];
+    let (mut front, mut back) = (0, n);
+    for item in items.iter() {
+        // Written at both ends; only the end that moves keeps it (the other slot is
+        // overwritten later, or is the same slot when only one is left).
+        let goes_left = left(item);
+        scratch[front] = *item;
+        scratch[back - 1] = *item;
+        front += usize::from(goes_left);
+        back -= usize::from(!goes_left);
+    }
+    items.copy_from_slice(scratch);
+    let (left_items, right_items) = items.split_at(front);
+    left_items.iter().for_each(&mut to_left);
+    right_items.iter().for_each(&mut to_right);
+    front
+}
+
+/// Moves the elements for which `left` holds to the front, in place (Hoare's scheme);
+/// returns how many there are. Each element is passed once, when its side is known, to `to_left` or
 /// `to_right`.
-fn partition<T>(
+fn partition_in_place<T>(
     items: &mut [T],
     left: impl Fn(&T) -> bool,
     mut to_left: impl FnMut(&T),
@@ -2207,13 +2260,13 @@ mod tests {
     }
 
     #[test]
-    fn partition_moves_the_left_elements_to_the_front_and_reports_each_element_once() {
+    fn partition_in_place_moves_the_left_elements_to_the_front_and_reports_each_once() {
         // Hoare's scheme on [5, 1, 4, 2, 3] with "≤ 2" going left: 5 stops the front scan,
         // 3 goes right from the back and 2 stops it; 5 and 2 swap: [2, 1, 4, 5, 3]. Then 1
         // goes left, 4 stops the front scan and is the last one left: it goes right.
         let mut items = [5, 1, 4, 2, 3];
         let (mut lefts, mut rights) = (Vec::new(), Vec::new());
-        let middle = partition(
+        let middle = partition_in_place(
             &mut items,
             |&x| x <= 2,
             |&x| lefts.push(x),
@@ -2223,6 +2276,42 @@ mod tests {
         assert_eq!(items, [2, 1, 4, 5, 3]);
         assert_eq!(lefts, [2, 1]);
         assert_eq!(rights, [3, 5, 4]);
+    }
+
+    #[test]
+    fn partition_through_the_scratch_keeps_the_left_order_and_reverses_the_right() {
+        // [5, 1, 4, 2, 3] with "≤ 2" going left: 1 and 2 are dealt from the front, 5, 4 and
+        // 3 from the back (5 last, 4 before it, 3 before that): [1, 2, 3, 4, 5].
+        let mut items = [5, 1, 4, 2, 3];
+        let mut scratch = Vec::new();
+        let (mut lefts, mut rights) = (Vec::new(), Vec::new());
+        let middle = partition(
+            &mut items,
+            &mut scratch,
+            |&x| x <= 2,
+            |&x| lefts.push(x),
+            |&x| rights.push(x),
+        );
+        assert_eq!(middle, 2);
+        assert_eq!(items, [1, 2, 3, 4, 5]);
+        assert_eq!(lefts, [1, 2]);
+        assert_eq!(rights, [3, 4, 5]);
+    }
+
+    #[test]
+    fn a_part_larger_than_the_scratch_is_partitioned_in_place() {
+        let original: Vec<u32> = (0..SCRATCH_ITEMS as u32 + 1)
+            .map(|i| i * 7919 % 1000)
+            .collect();
+        let (mut through, mut in_place) = (original.clone(), original.clone());
+        let mut scratch = Vec::new();
+        let middle = partition(&mut through, &mut scratch, |&x| x < 500, |_| {}, |_| {});
+        assert_eq!(
+            middle,
+            partition_in_place(&mut in_place, |&x| x < 500, |_| {}, |_| {})
+        );
+        assert_eq!(through, in_place);
+        assert!(scratch.is_empty(), "the scratch is not used, so not grown");
     }
 
     #[test]
@@ -2289,13 +2378,30 @@ mod tests {
     }
 
     #[test]
-    fn partition_of_all_left_or_all_right_moves_nothing() {
+    fn partition_of_all_left_or_all_right_reports_every_element() {
         let mut items = [1, 2, 3];
         let mut seen = 0;
-        assert_eq!(partition(&mut items, |_| true, |_| seen += 1, |_| {}), 3);
-        assert_eq!(partition(&mut items, |_| false, |_| {}, |_| seen += 1), 0);
-        assert_eq!(items, [1, 2, 3]);
-        assert_eq!(seen, 6);
+        assert_eq!(
+            partition_in_place(&mut items, |_| true, |_| seen += 1, |_| {}),
+            3
+        );
+        assert_eq!(
+            partition_in_place(&mut items, |_| false, |_| {}, |_| seen += 1),
+            0
+        );
+        assert_eq!(items, [1, 2, 3], "in place, nothing moves");
+        let mut scratch = Vec::new();
+        assert_eq!(
+            partition(&mut items, &mut scratch, |_| true, |_| seen += 1, |_| {}),
+            3
+        );
+        assert_eq!(items, [1, 2, 3], "all left: in order");
+        assert_eq!(
+            partition(&mut items, &mut scratch, |_| false, |_| {}, |_| seen += 1),
+            0
+        );
+        assert_eq!(items, [3, 2, 1], "all right: reversed");
+        assert_eq!(seen, 12);
     }
 
     #[test]
