@@ -1245,6 +1245,7 @@ impl Item {
 struct Piece {
     nodes: Vec<Node>,
     placed: Vec<u8>,
+    /// Room for the task's partitions ([`partition`]), reused by each of them.
     scratch: Vec<Item>,
 }
 
@@ -1829,9 +1830,9 @@ fn bin_one(items: &[Item]) -> Bin {
 /// element is then passed once to `to_left` or `to_right`, by its side.
 ///
 /// Up to [`SCRATCH_ITEMS`] elements are dealt out through `scratch`, the left ones from its
-/// front and the right ones from its back, with no branch on the side: where the sides of
-/// neighbouring elements are random (the upper levels of the tree), a branch on each would
-/// be mispredicted about every other time. The left side keeps its order and the right side
+/// front and the right ones from its back, with no branch on the side: the sides of
+/// neighbouring elements are close to random in most of the tree, and a branch on each was
+/// mispredicted about every other time. The left side keeps its order and the right side
 /// comes out reversed. Larger parts are partitioned in place ([`partition_in_place`]), so
 /// that the scratch stays small: the dragon's root alone would need 24 MB.
 fn partition<T: Copy + Default>(
@@ -1867,8 +1868,8 @@ fn partition<T: Copy + Default>(
 }
 
 /// Moves the elements for which `left` holds to the front, in place (Hoare's scheme);
-/// returns how many there are. Each element is passed once, when its side is known, to `to_left` or
-/// `to_right`.
+/// returns how many there are. Each element is passed once, when its side is known, to
+/// `to_left` or `to_right`.
 fn partition_in_place<T>(
     items: &mut [T],
     left: impl Fn(&T) -> bool,
