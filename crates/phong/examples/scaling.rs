@@ -1,7 +1,10 @@
 //! How render time grows with the triangle count: icospheres of 1,280 to 5.2 M triangles
 //! at a fixed image (640×360, one point light, shadows on a ground plane).
 //!
-//! `cargo run --release -p phong --example scaling [-- MAX_LEVEL]` (default 9)
+//! `cargo run --release -p phong --example scaling [-- MAX_LEVEL [REPEAT [WIDTH HEIGHT]]]`
+//! (defaults 9, 5, 640 and 360): levels 3 to `MAX_LEVEL`, each built and rendered `REPEAT`
+//! times; the medians are printed, with the fastest and slowest render, since a single run
+//! on a shared machine can be off by a third.
 
 use std::time::Instant;
 
@@ -16,40 +19,66 @@ use phong::scene::{NamedMaterial, Object, RenderSettings, Scene};
 use phong::{Color, SpecularModel};
 
 fn main() {
-    let max_level: u32 = std::env::args()
-        .nth(1)
-        .and_then(|a| a.parse().ok())
-        .unwrap_or(9);
-    println!("| triangles | BVH build (s) | render 640×360 (s) | BVH bytes/triangle |");
-    println!("|---:|---:|---:|---:|");
+    let argument = |n: usize, default: u32| {
+        std::env::args()
+            .nth(n)
+            .and_then(|a| a.parse().ok())
+            .unwrap_or(default)
+    };
+    let (max_level, repeat) = (argument(1, 9), argument(2, 5).max(1));
+    let (width, height) = (argument(3, 640).max(1), argument(4, 360).max(1));
+    println!(
+        "| triangles | `Mesh::build` (s, median) | render {width}×{height} (s, median) | \
+         render, fastest … slowest (s) | BVH bytes/triangle |"
+    );
+    println!("|---:|---:|---:|---:|---:|");
+    let transform = Transform {
+        translate: Vec3::new(0.0, 1.0, 0.0),
+        ..Transform::default()
+    };
     for level in 3..=max_level {
         let data = icosphere(level);
         let triangles = data.triangle_count();
-        let t0 = Instant::now();
-        let transform = Transform {
-            translate: Vec3::new(0.0, 1.0, 0.0),
-            ..Transform::default()
-        };
-        let (mesh, _) = Mesh::build(&data, &transform, MeshShading::Phong, |_| 0, true)
-            .expect("an icosphere is a valid mesh");
-        let build = t0.elapsed().as_secs_f64();
-        drop(data);
-        let (_, bvh_bytes) = mesh.memory_bytes();
-        let scene = scene_with(mesh);
-        let t0 = Instant::now();
-        let (_image, _stats) = render(&scene, RenderControl::default()).expect("not cancelled");
-        let seconds = t0.elapsed().as_secs_f64();
+        let mut builds = Vec::new();
+        let mut renders = Vec::new();
+        let mut bvh_bytes = 0;
+        for _ in 0..repeat {
+            let t0 = Instant::now();
+            let (mesh, _) = Mesh::build(&data, &transform, MeshShading::Phong, |_| 0, true)
+                .expect("an icosphere is a valid mesh");
+            builds.push(t0.elapsed().as_secs_f64());
+            bvh_bytes = mesh.memory_bytes().1;
+            let scene = scene_with(mesh, width, height);
+            let t0 = Instant::now();
+            let (_image, _stats) = render(&scene, RenderControl::default()).expect("not cancelled");
+            renders.push(t0.elapsed().as_secs_f64());
+        }
+        let build = median(&mut builds);
+        let seconds = median(&mut renders);
+        let (fastest, slowest) = (renders[0], renders[renders.len() - 1]);
         println!(
-            "| {triangles} | {build:.3} | {seconds:.3} | {:.1} |",
+            "| {triangles} | {build:.4} | {seconds:.4} | {fastest:.4} … {slowest:.4} | {:.1} |",
             bvh_bytes as f64 / triangles as f64
         );
     }
 }
 
-fn scene_with(mesh: Mesh) -> Scene {
+/// The median of `times` (the mean of the middle two for an even count), leaving them
+/// sorted.
+fn median(times: &mut [f64]) -> f64 {
+    times.sort_by(f64::total_cmp);
+    let middle = times.len() / 2;
+    if times.len() % 2 == 1 {
+        times[middle]
+    } else {
+        (times[middle - 1] + times[middle]) / 2.0
+    }
+}
+
+fn scene_with(mesh: Mesh, width: u32, height: u32) -> Scene {
     let settings = RenderSettings {
-        width: 640,
-        height: 360,
+        width,
+        height,
         model: SpecularModel::Phong,
         ..RenderSettings::default()
     };
