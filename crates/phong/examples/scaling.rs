@@ -1,10 +1,12 @@
 //! How render time grows with the triangle count: icospheres of 1,280 to 5.2 M triangles
 //! at a fixed image (640×360, one point light, shadows on a ground plane).
 //!
-//! `cargo run --release -p phong --example scaling [-- MAX_LEVEL [REPEAT [WIDTH HEIGHT]]]`
-//! (defaults 9, 5, 640 and 360): levels 3 to `MAX_LEVEL`, each built and rendered `REPEAT`
-//! times; the medians are printed, with the fastest and slowest render, since a single run
-//! on a shared machine can be off by a third.
+//! `cargo run --release -p phong --example scaling [-- LEVELS [REPEAT [WIDTH HEIGHT]]]`
+//! (defaults 9, 5, 640 and 360): the icospheres of levels 3 to `LEVELS` (or of `FIRST-LAST`,
+//! such as `7-7` for one level under callgrind), each built and rendered `REPEAT`
+//! times (the renders in rounds of one render of each level); the medians are printed, with
+//! the fastest and slowest render, since a single run on a shared machine can be off by a
+//! third.
 
 use std::time::Instant;
 
@@ -25,7 +27,16 @@ fn main() {
             .and_then(|a| a.parse().ok())
             .unwrap_or(default)
     };
-    let (max_level, repeat) = (argument(1, 9), argument(2, 5).max(1));
+    let levels_argument = std::env::args().nth(1).unwrap_or_else(|| "9".into());
+    let (first_level, last_level) = match levels_argument.split_once('-') {
+        Some((first, last)) => (first.parse().ok(), last.parse().ok()),
+        None => (Some(3), levels_argument.parse().ok()),
+    };
+    let (first_level, last_level): (u32, u32) = (
+        first_level.expect("LEVELS: a number, or FIRST-LAST"),
+        last_level.expect("LEVELS: a number, or FIRST-LAST"),
+    );
+    let repeat = argument(2, 5).max(1);
     let (width, height) = (argument(3, 640).max(1), argument(4, 360).max(1));
     println!(
         "| triangles | `Mesh::build` (s, median) | render {width}×{height} (s, median) | \
@@ -36,29 +47,39 @@ fn main() {
         translate: Vec3::new(0.0, 1.0, 0.0),
         ..Transform::default()
     };
-    for level in 3..=max_level {
+    // Every level is built first; then each round renders every level once, so that the
+    // machine's changes of speed (often within seconds here) fall on all levels alike.
+    let mut levels = Vec::new();
+    for level in first_level..=last_level {
         let data = icosphere(level);
-        let triangles = data.triangle_count();
         let mut builds = Vec::new();
-        let mut renders = Vec::new();
-        let mut bvh_bytes = 0;
+        let mut mesh = None;
         for _ in 0..repeat {
             let t0 = Instant::now();
-            let (mesh, _) = Mesh::build(&data, &transform, MeshShading::Phong, |_| 0, true)
+            let (built, _) = Mesh::build(&data, &transform, MeshShading::Phong, |_| 0, true)
                 .expect("an icosphere is a valid mesh");
             builds.push(t0.elapsed().as_secs_f64());
-            bvh_bytes = mesh.memory_bytes().1;
-            let scene = scene_with(mesh, width, height);
-            let t0 = Instant::now();
-            let (_image, _stats) = render(&scene, RenderControl::default()).expect("not cancelled");
-            renders.push(t0.elapsed().as_secs_f64());
+            mesh = Some(built);
         }
-        let build = median(&mut builds);
-        let seconds = median(&mut renders);
-        let (fastest, slowest) = (renders[0], renders[renders.len() - 1]);
+        let mesh = mesh.expect("at least one build");
+        let bvh_bytes = mesh.memory_bytes().1;
+        let scene = scene_with(mesh, width, height);
+        levels.push((data.triangle_count(), median(&mut builds), bvh_bytes, scene));
+    }
+    let mut renders = vec![Vec::new(); levels.len()];
+    for _ in 0..repeat {
+        for ((_, _, _, scene), times) in levels.iter().zip(&mut renders) {
+            let t0 = Instant::now();
+            let (_image, _stats) = render(scene, RenderControl::default()).expect("not cancelled");
+            times.push(t0.elapsed().as_secs_f64());
+        }
+    }
+    for ((triangles, build, bvh_bytes, _), times) in levels.iter().zip(&mut renders) {
+        let seconds = median(times);
+        let (fastest, slowest) = (times[0], times[times.len() - 1]);
         println!(
             "| {triangles} | {build:.4} | {seconds:.4} | {fastest:.4} … {slowest:.4} | {:.1} |",
-            bvh_bytes as f64 / triangles as f64
+            *bvh_bytes as f64 / *triangles as f64
         );
     }
 }
