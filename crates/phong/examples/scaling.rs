@@ -1,5 +1,6 @@
 //! How render time grows with the triangle count: icospheres of 1,280 to 5.2 M triangles
-//! at a fixed image (640×360, one point light, shadows on a ground plane).
+//! at a fixed image (640×360 unless told otherwise; one point light, shadows on a ground
+//! plane).
 //!
 //! `cargo run --release -p phong --example scaling [-- LEVELS [REPEAT [WIDTH HEIGHT]]]`
 //! (defaults 9, 5, 640 and 360): the icospheres of levels 3 to `LEVELS` (or of `FIRST-LAST`,
